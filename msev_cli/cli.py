@@ -248,7 +248,7 @@ def _complete_log_exists(out_dir, config):
     if not path.is_file():
         return False
     try:
-        old = read_log(path)
+        old = read_log(path, data=False)
     except MsevError:
         return False
     mine = {k: v for k, v in config.items() if k != "resume"}
@@ -263,7 +263,7 @@ def sweep_failures(sweep_dir):
     failures = []
     for path in find_logs(sweep_dir):
         try:
-            entry = read_log(path)
+            entry = read_log(path, data=False)
         except MsevError as exc:
             failures.append((path, str(exc)))
             continue
@@ -322,6 +322,22 @@ def _output_dir_problem(args):
     return None
 
 
+def _skip_sweeper_recomposition():
+    """Stop Hydra's basic sweeper from composing every job a second time in this process.
+
+    Before it launches a batch, ``BasicSweeper.sweep`` composes every job's configuration to
+    catch composition errors early (``validate_batch_is_legal``; Hydra's comment there: "This can
+    be a bit slow for large jobs"). :func:`prevalidate` has already composed and validated every
+    job, once per group choice, so the second pass only costs time: 0.19 s a job, serial, before
+    the first job starts (a sequential sweep of 100 short jobs: 47.4 s with it, 30.6 s without).
+    Launchers still compose each job themselves. Called only after :func:`prevalidate` has
+    passed, in this process only; other sweepers are not touched.
+    """
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+
+    BasicSweeper.validate_batch_is_legal = lambda self, batch: None
+
+
 def cmd_run(args):
     passthrough = {"--help", "-h", "--hydra-help", "--cfg", "-c", "--info", "-i", "--resolve"}
     if not passthrough.intersection(args):
@@ -329,6 +345,7 @@ def cmd_run(args):
         error = prevalidate(overrides) or _output_dir_problem(args)
         if error:
             return _fail(error.removeprefix("msev: "))
+        _skip_sweeper_recomposition()
     sys.argv = ["msev run", *args]
     _state["sweep_failed"] = False
     _hydra_app()()

@@ -22,6 +22,9 @@ not involved because the input is white noise, so the state transition is ``expm
 noise covariance is the exact integral, computed by Van Loan's method. The sampled output then has the
 continuous process's variance for every sampling period T.
 
+SciPy is imported inside the functions that use it, so that :func:`validate`, which runs before
+every job of a sweep, does not load it (``scipy.signal`` alone pulls in ``scipy.stats``, 0.6 s).
+
 Units are SI: m, s, m/s, rad/s, rad/m. The MIL-spec formulas are in feet and are evaluated in feet
 with explicit conversions (:data:`FT`). Randomness comes only from the ``numpy.random.Generator``
 passed in.
@@ -36,7 +39,6 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import NamedTuple
 
 import numpy as np
-import scipy.linalg
 
 from .config import as_float
 from .errors import ConfigError, SimulationFailure
@@ -166,12 +168,12 @@ def _realise(num: tuple, den: tuple):
     den = np.atleast_1d(np.asarray(den, dtype=float))
     if len(num) >= len(den):
         raise ValueError("the filter must be strictly proper (white noise input)")
-    from scipy import signal  # imported here: scipy.signal pulls in scipy.stats (0.6 s)
+    from scipy import linalg, signal
 
     A, B, C, _ = signal.tf2ss(num, den)
     # Diagonal similarity x = S x'; the companion form of eq. (35) is badly scaled (cond of the
     # Lyapunov solution ~1e14 without it, ~8 with it).
-    A, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    A, (scale, _) = linalg.matrix_balance(A, permute=False, separate=True)
     out = (A, B / scale[:, None], C * scale[None, :])
     for m in out:
         m.setflags(write=False)
@@ -447,9 +449,11 @@ def discretize(A, B, C, D, T, intensity=1.0):
         raise ValueError("D must be zero: white noise through a feedthrough has infinite variance")
     if not (math.isfinite(T) and T > 0):
         raise ValueError(f"T must be finite and > 0, got {T!r}")
+    from scipy.linalg import expm
+
     n = A.shape[0]
     M = np.block([[-A, _noise_input(B, intensity)], [np.zeros((n, n)), A.T]]) * T
-    F = scipy.linalg.expm(M)
+    F = expm(M)
     Ad = F[n:, n:].T
     Qd = Ad @ F[:n, n:]
     return Ad, _sqrt_psd(0.5 * (Qd + Qd.T)), C, D
@@ -475,16 +479,20 @@ def stationary_variance(A, B, C, intensity=1.0):
 
     Returns a float for a single output, else the output covariance matrix.
     """
+    from scipy.linalg import solve_continuous_lyapunov
+
     A, B, C = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (A, B, C))
-    P = scipy.linalg.solve_continuous_lyapunov(A, -_noise_input(B, intensity))
+    P = solve_continuous_lyapunov(A, -_noise_input(B, intensity))
     out = C @ P @ C.T
     return float(out[0, 0]) if out.shape == (1, 1) else out
 
 
 def discrete_stationary_variance(Ad, G, C):
     """Stationary output covariance C P Cᵀ, P = A_d P A_dᵀ + G Gᵀ (discrete Lyapunov)."""
+    from scipy.linalg import solve_discrete_lyapunov
+
     Ad, G, C = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (Ad, G, C))
-    P = scipy.linalg.solve_discrete_lyapunov(Ad, G @ G.T)
+    P = solve_discrete_lyapunov(Ad, G @ G.T)
     out = C @ P @ C.T
     return float(out[0, 0]) if out.shape == (1, 1) else out
 
@@ -585,6 +593,8 @@ class Turbulence:
         hit = self._cache.get((V, h))
         if hit is not None:
             return hit
+        from scipy.linalg import solve_continuous_lyapunov
+
         active = [(i, abc) for i, abc in enumerate(self.filters(V, h)) if AXES[i] in self.axes]
         n = sum(abc[0].shape[0] for _, abc in active)
         Ad, G, C = np.zeros((n, n)), np.zeros((n, n)), np.zeros((3, n))
@@ -598,7 +608,7 @@ class Turbulence:
                 Adi, Gi, _, _ = discretize(A, B, Ci, np.zeros((1, 1)), self.T, self.intensity)
                 Pi = None
                 if P is not None:
-                    Pi = scipy.linalg.solve_continuous_lyapunov(A, -_noise_input(B, self.intensity))
+                    Pi = solve_continuous_lyapunov(A, -_noise_input(B, self.intensity))
                 done[id(abc)] = Adi, Gi, Pi
             Ad[blk, blk], G[blk, blk], Pi = done[id(abc)]
             C[i, blk] = Ci[0]

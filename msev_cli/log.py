@@ -19,6 +19,10 @@ import yaml
 from . import __version__
 from .errors import LogError
 
+# libyaml's loader when PyYAML has it: 3 ms for a run's config against 20 ms for the pure-Python
+# one (a sweep's summary and a report read the config of every log).
+_YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 SCHEMA = "msev-log"
 SCHEMA_VERSION = 1
 LOG_NAME = "log.h5"
@@ -162,8 +166,16 @@ class RunLog:
         return key.strip("/") in self.data
 
 
-def read_log(path) -> RunLog:
-    """Read a log; raise :class:`~msev_cli.errors.LogError` if it is not a readable msev log."""
+def read_log(path, *, data=True) -> RunLog:
+    """Read a log; raise :class:`~msev_cli.errors.LogError` if it is not a readable msev log.
+
+    Parameters
+    ----------
+    path : path-like
+    data : bool, default True
+        False reads only the root attributes and the configuration (status, error, config): what a
+        sweep's failure summary or a resume check needs, without loading every dataset.
+    """
     path = Path(path)
     if not path.exists():
         raise LogError(f"{path}: no such file")
@@ -182,10 +194,13 @@ def read_log(path) -> RunLog:
             )
         attrs = {k: _plain(v) for k, v in f.attrs.items()}
         try:
-            config = yaml.safe_load(f["config"][()].decode()) if "config" in f else {}
+            text = f["config"][()].decode() if "config" in f else "{}"
+            config = yaml.load(text, Loader=_YAML_LOADER)
         except (yaml.YAMLError, AttributeError):
             raise LogError(f"{path}: its /config dataset is not YAML") from None
         log = RunLog(path=path, attrs=attrs, config=config or {})
+        if not data:
+            return log
 
         def visit(name, obj):
             if isinstance(obj, h5py.Dataset) and name != "config":

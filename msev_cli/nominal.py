@@ -36,6 +36,9 @@ Cache
     :func:`cache_key`, and writes them atomically (temporary file in the same directory, then
     :func:`os.replace`), so parallel jobs computing the same key are safe.
 
+SciPy's optimisers are imported inside the functions that use them, so that :func:`validate`,
+which runs before every job of a sweep, does not load them.
+
 See ``docs/nominal.md`` for the tolerances and measured behaviour.
 """
 
@@ -52,7 +55,6 @@ from pathlib import Path
 
 import numba
 import numpy as np
-from scipy import optimize
 
 from . import trajectory as _trajectory
 from .cache import atomic_savez, atomic_write_text, content_key
@@ -293,6 +295,8 @@ def fminbound(a, b, xatol, maxfun, x0, horizon, T, n_sub, t0, params, table, mod
     npen : int
         Evaluations whose prediction left the plant's domain (cost :data:`PENALTY`).
     """
+    from scipy.optimize import minimize_scalar
+
     penalised = [0]
 
     def cost(de):
@@ -300,7 +304,7 @@ def fminbound(a, b, xatol, maxfun, x0, horizon, T, n_sub, t0, params, table, mod
         penalised[0] += f >= PENALTY
         return f
 
-    res = optimize.minimize_scalar(
+    res = minimize_scalar(
         cost, bounds=(a, b), method="bounded", options={"xatol": xatol, "maxiter": maxfun}
     )
     return float(res.x), float(res.fun), int(res.nfev), penalised[0]
@@ -726,6 +730,8 @@ def _nelder_mead(cfg, x0, t0, guess, horizon, T, n_pred, params, table, mode):
     The initial simplex is ``[guess, guess ± simplex_step]``; the search stops when the simplex is
     within ``xatol`` in δE and ``fatol`` in cost. Returns ``(de, f, nfev, npen)``.
     """
+    from scipy.optimize import minimize
+
     lo, hi = cfg["bounds"]
     count = [0, 0]
 
@@ -737,7 +743,7 @@ def _nelder_mead(cfg, x0, t0, guess, horizon, T, n_pred, params, table, mode):
 
     step = cfg["simplex_step"]
     other = guess + step if guess + step <= hi else guess - step
-    res = optimize.minimize(
+    res = minimize(
         cost,
         x0=np.array([guess]),
         method="Nelder-Mead",

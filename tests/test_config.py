@@ -78,3 +78,23 @@ def test_cli_prints_one_line_and_writes_nothing(tmp_path, override, key):
     assert len(lines) == 1, proc.stderr
     assert key in lines[0] and "Traceback" not in proc.stderr
     assert not list(tmp_path.rglob("log.h5")) and not (tmp_path / "out").exists()
+
+
+def test_validation_does_not_load_the_simulation_libraries():
+    # The parent of a sweep validates every job; loading SciPy's solvers, HDF5 or the aircraft
+    # there would only delay the workers (~0.5 s).
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from msev_cli.cli import compose_config\n"
+        "from msev_cli.config import validate\n"
+        "for o in ([], ['disturbance=dryden'], ['plant=armax']):\n"
+        "    validate(compose_config(o))\n"
+        "heavy = ['scipy.optimize', 'scipy.linalg', 'scipy.signal', 'h5py', 'matplotlib',\n"
+        "         'msev_cli.plant.aircraft', 'msev_cli.simulate']\n"
+        "print(sorted(m for m in heavy if m in sys.modules))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

@@ -42,6 +42,14 @@ def test_round_trip_has_every_documented_dataset_with_its_shape(armax_log):
         assert set(log.group(f"metrics/{case}")) >= {"rms_tracking_error", "rms_correction"}
 
 
+def test_header_only_read_has_the_status_and_config_but_no_data(armax_log):
+    path, cfg = armax_log
+    full, head = read_log(path), read_log(path, data=False)
+    assert head.attrs == full.attrs and head.config == full.config
+    assert head.complete and head.config["model"]["order"] == 3
+    assert head.data == {} and head.group_attrs == {}
+
+
 def test_log_is_plain_hdf5_readable_without_msev(armax_log):
     path, _ = armax_log
     with h5py.File(path, "r") as f:

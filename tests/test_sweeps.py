@@ -209,3 +209,31 @@ def test_sweep_validation_composes_each_job_as_hydra_does(overrides):
 
     ((_, fast),) = list(_job_configs([overrides]))
     assert fast == compose_config(overrides)
+
+
+def test_sweep_composes_each_job_once_after_the_up_front_check(tmp_path, monkeypatch):
+    # Hydra's basic sweeper would compose every job again before launching (0.19 s a job);
+    # after prevalidate has checked them all, only the launcher composes each job, once.
+    from hydra._internal.config_loader_impl import ConfigLoaderImpl
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+
+    from msev_cli.cli import main
+
+    monkeypatch.setattr(
+        BasicSweeper, "validate_batch_is_legal", BasicSweeper.validate_batch_is_legal
+    )
+    calls = []
+    original = ConfigLoaderImpl.load_sweep_config
+
+    def counting(self, master_config, sweep_overrides):
+        calls.append(list(sweep_overrides))
+        return original(self, master_config, sweep_overrides)
+
+    monkeypatch.setattr(ConfigLoaderImpl, "load_sweep_config", counting)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "argv", list(sys.argv))
+    code = main(["run", "-m", *SMALL, "seed=1,2,3", "progress=false", "hydra.sweep.dir=sw"])
+    assert code == 0
+    assert len(logs_below(tmp_path / "sw")) == 3
+    seeds = sorted(o for c in calls for o in c if o.startswith("seed="))
+    assert seeds == ["seed=1", "seed=2", "seed=3"]

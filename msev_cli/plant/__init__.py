@@ -20,9 +20,7 @@ from importlib import resources
 from msev_cli.errors import ConfigError
 
 from . import state
-from .aircraft import Aircraft, ForcesMoments
 from .config import to_dict, validate_aircraft
-from .trim import TrimResult
 
 __all__ = [
     "Aircraft",
@@ -37,12 +35,21 @@ __all__ = [
 ]
 
 
-def __getattr__(name):
-    # ArmaxPlant lives in armax.py, written separately; import it only when asked for.
-    if name == "ArmaxPlant":
-        from .armax import ArmaxPlant
+# The plant classes are imported when first asked for, so that validating a configuration
+# (``validate``, run before every job of a sweep) does not load numba and SciPy.
+_LAZY = {
+    "Aircraft": ".aircraft",
+    "ForcesMoments": ".aircraft",
+    "TrimResult": ".trim",
+    "ArmaxPlant": ".armax",
+}
 
-        return ArmaxPlant
+
+def __getattr__(name):
+    if name in _LAZY:
+        from importlib import import_module
+
+        return getattr(import_module(_LAZY[name], __name__), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
@@ -115,6 +122,8 @@ def from_config(section, **kwargs):
     cfg = to_dict(section)
     kind = cfg.get("kind")
     if kind == "aircraft":
+        from .aircraft import Aircraft
+
         return Aircraft.from_config(cfg, **kwargs)
     if kind == "armax":
         from .armax import ArmaxPlant
