@@ -97,6 +97,13 @@ def compose_config(overrides=()):
         GlobalHydra.instance().clear()
 
 
+def _no_such_option(group, value, options):
+    return (
+        f"invalid config: {group}={value}: no such option in group '{group}' "
+        f"(available: {', '.join(options)})"
+    )
+
+
 def _composition_error(exc, overrides):
     """One line for a Hydra composition error."""
     from hydra.errors import MissingConfigException
@@ -107,12 +114,58 @@ def _composition_error(exc, overrides):
             if "." not in group and (files(CONFIG_MODULE) / group).is_dir():
                 options = _group_options(group)
                 if value not in options:
-                    return (
-                        f"invalid config: {group}={value}: no such option in group '{group}' "
-                        f"(available: {', '.join(options)})"
-                    )
+                    return _no_such_option(group, value, options)
     text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
     return f"invalid config: {text}"
+
+
+def _hydra_config_problem(args):
+    """One line for a ``hydra/...`` choice or a ``hydra.*`` value that Hydra would refuse, or None.
+
+    :func:`prevalidate` checks the jobs' own configuration without Hydra's section. This composes
+    that section once with the ``hydra`` overrides (once per value of a sweep over them), so that
+    ``hydra/launcher=jobllib`` or ``hydra.launcher.n_jobs=two`` also stops with one line.
+    """
+    from hydra import compose, initialize_config_module
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException, MissingConfigException
+    from omegaconf.errors import OmegaConfBaseException
+
+    axes = []
+    for o in OverridesParser.create().parse_overrides(args):
+        key = o.get_key_element()
+        if not key.lstrip("+~").startswith(("hydra.", "hydra/")):
+            continue
+        if o.is_sweep_override():
+            axes.append([(key, v) for v in o.sweep_string_iterator()])
+        else:
+            axes.append([(key, o.input_line)])
+    if not axes:
+        return None
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
+            loader = GlobalHydra.instance().config_loader()
+            for combo in itertools.product(*axes):
+                lines = [v if "=" in v else f"{k}={v}" for k, v in combo]
+                try:
+                    compose(config_name="config", overrides=lines, return_hydra_config=True)
+                except MissingConfigException:
+                    for line in lines:
+                        group, _, value = line.lstrip("+~").partition("=")
+                        options = loader.get_group_options(group) if "/" in group else []
+                        if "/" in group and value not in options:
+                            return _no_such_option(group, value, options)
+                    raise
+                except (HydraException, OmegaConfBaseException) as exc:
+                    parts = [str(exc).strip().splitlines()[0].rstrip(".")]
+                    if exc.__cause__ is not None and str(exc.__cause__).strip():
+                        parts.append(str(exc.__cause__).strip().splitlines()[0])
+                    return "invalid config: " + ": ".join(parts)
+    finally:
+        GlobalHydra.instance().clear()
+    return None
 
 
 def _is_group(key):
@@ -177,8 +230,11 @@ def prevalidate(args):
 
     try:
         jobs = _expand_overrides(args)
+        problem = _hydra_config_problem(args)
     except (HydraException, OmegaConfBaseException, ValueError) as exc:
         return f"invalid override: {str(exc).strip().splitlines()[0]}"
+    if problem:
+        return problem
     for overrides, cfg in _job_configs(jobs):
         if isinstance(cfg, ConfigError):
             return str(cfg)

@@ -153,6 +153,10 @@ BAD = [
     (["+foo=1"], "foo"),
     (["+model.bar=2"], "model.bar"),
     (["model.ordr=3"], "model.ordr"),
+    (["hydra/launcher=jobllib"], "hydra/launcher"),
+    (["hydra/sweeper=basic,nosuch"], "hydra/sweeper"),
+    (["hydra/launcher=joblib", "hydra.launcher.n_jobs=two"], "hydra.launcher.n_jobs=two"),
+    (["hydra.launcher.nosuchkey=1"], "nosuchkey"),
 ]
 
 
