@@ -8,6 +8,7 @@ and any HDF5 tool can read them.
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -217,9 +218,16 @@ def read_log(path, *, data=True) -> RunLog:
     return log
 
 
+def _natural_key(path):
+    """Sort key that orders the numbers in a path by value: ``seed=2`` before ``seed=10``."""
+    parts = re.split(r"(\d+(?:\.\d+)?)", str(path))
+    return [float(p) if i % 2 else p for i, p in enumerate(parts)]
+
+
 def find_logs(path) -> list[Path]:
     """``path`` itself if it is a file, ``path/log.h5`` for a run directory, else every
-    ``log.h5`` below ``path`` (sorted). Raise LogError for a missing path."""
+    ``log.h5`` below ``path``, sorted with numbers by value (``seed=2`` before ``seed=10``).
+    Raise LogError for a missing path."""
     path = Path(path)
     if path.is_file():
         return [path]
@@ -227,7 +235,7 @@ def find_logs(path) -> list[Path]:
         raise LogError(f"{path}: no such file or directory")
     if (path / LOG_NAME).is_file():
         return [path / LOG_NAME]
-    return sorted(p for p in path.rglob(LOG_NAME) if "report" not in p.parts)
+    return sorted((p for p in path.rglob(LOG_NAME) if "report" not in p.parts), key=_natural_key)
 
 
 def config_to_yaml(config: Mapping) -> str:

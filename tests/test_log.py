@@ -99,3 +99,13 @@ def test_failed_run_log_keeps_its_traceback_as_text(tmp_path):
     log = read_log(path)
     assert log.status == "failed" and log.attrs["error"] == "ValueError: boom"
     assert log.data["traceback"].decode().startswith("Traceback")
+
+
+def test_find_logs_orders_numbers_by_value(tmp_path):
+    from msev_cli.log import find_logs
+
+    names = ["seed=10", "seed=2", "seed=1", "U=0.5", "U=10", "U=1.25", "U=1.5"]
+    for name in names:
+        write_log(tmp_path / name / "log.h5", config_yaml="{}", status="complete", datasets={})
+    found = [p.parent.name for p in find_logs(tmp_path)]
+    assert found == ["U=0.5", "U=1.25", "U=1.5", "U=10", "seed=1", "seed=2", "seed=10"]

@@ -106,6 +106,13 @@ def test_tables_are_written_as_csv_markdown_and_latex(sweep):
     assert sources["fig09_tracking_error_adaptive"] == "horizon=4,model.order=4"
     assert sources["fig16_tracking_error_turbulence"] == "turbulence"
     assert sources["fig04_nominal_control_n2"].startswith("horizon=2,model.order=")
+    titles = dict(zip(manifest["figure"], manifest["title"], strict=True))
+    captions = {spec.name: spec.caption for spec in F.FIGURES}
+    for name, title in titles.items():
+        if name.startswith("fig") and not name.startswith("fig14"):
+            assert title == captions[name], name
+    assert titles["fig14_time_constants"].startswith("Figure 14. Time constant histories")
+    assert "fourth-order ARMAX model" in titles["fig14_time_constants"]
 
 
 def test_sweep_figures_cover_each_metric_against_n_order_and_the_heat_map(sweep):

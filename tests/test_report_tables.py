@@ -222,7 +222,7 @@ def test_summary_is_mean_and_ci_over_seeds_one_row_per_other_factors(sweep):
     numeric, display = summary_table(jobs)
     row = numeric.loc[(2, 4, "none")]
     values = metric(runs, "adaptive", "max_tracking_error", 2, 4)
-    assert row["runs"] == 3 and row["seeds"] == "0 1 2"
+    assert row["runs"] == 3 and row["seeds"] == "0-2"
     assert row["adaptive.max_tracking_error.mean"] == pytest.approx(values.mean())
     assert row["adaptive.max_tracking_error.ci95"] == pytest.approx(ci95(values))
     text = display.loc[(2, 4, "none"), "adaptive.max_tracking_error"]
@@ -255,3 +255,25 @@ def test_a_factor_that_repeats_another_does_not_split_the_pivots(tmp_path):
     assert list(jobs["disturbance.kind"]) == list(jobs["disturbance"])  # the same factor twice
     groups = {tuple(p.group.items()) for p in pivots(jobs)}
     assert groups == {(("disturbance", "none"),), (("disturbance", "paper"),)}
+
+
+@pytest.mark.parametrize(
+    ("seeds", "text"),
+    [([], ""), ([3], "3"), ([0, 1, 2], "0-2"), ([7, 0, 1, 2, 5, 8], "0-2 5 7-8"), ([1, 3], "1 3")],
+)
+def test_seed_ranges_lists_runs_of_consecutive_seeds(seeds, text):
+    from msev_cli.report.sweep import seed_ranges
+
+    assert seed_ranges(seeds) == text
+
+
+@pytest.mark.parametrize(
+    ("mean", "ci", "text"),
+    [(150.4, 5.7e-15, "150.4 ± 0"), (4.572, 0.1234, "4.572 ± 0.12"), (0.01866, 7.2e-4,
+     "0.01866 ± 0.00072"), (2.0, float("nan"), "2"), (0.0, 0.0, "0 ± 0"), (1234.5, 0.04, "1234 ± 0"),
+     (1234.5, 0.6, "1234 ± 0.6")],
+)  # fmt: skip
+def test_mean_and_ci_text_hides_round_off_below_the_shown_digits(mean, ci, text):
+    from msev_cli.report.sweep import _pm
+
+    assert _pm(mean, ci) == text

@@ -258,8 +258,9 @@ def report(path, out=None, formats=("png",), stream=None) -> int:
         except Exception as exc:  # noqa: BLE001 - one bad log must not stop the report
             skipped.append(f"{tag} could not be drawn from {label_of[id(log)]}: {exc}")
             continue
+        # the title as drawn (fig14's names the model order); _save clears the figure
+        title = fig.get_suptitle().replace("\n", " ") or spec.caption
         files = _save(fig, out_dir, spec.name, formats)
-        title = spec.caption if spec.number != 14 else fig.get_suptitle().replace("\n", " ")
         figures.append(FigureEntry(spec.name, title, files, label_of[id(log)], spec.case))
 
     if jobs is not None:

@@ -252,7 +252,7 @@ def aggregate(jobs, keys):
         row = dict(zip(keys, values, strict=True))
         row["runs"] = len(group)
         seeds = sorted({int(s) for s in group[SEED].dropna()}) if SEED in group else []
-        row["seeds"] = " ".join(str(s) for s in seeds)
+        row["seeds"] = seed_ranges(seeds)
         for case in cases_of(jobs):
             for metric in metrics_of(jobs, case):
                 col = group[f"{case}.{metric}"].astype(float)
@@ -263,6 +263,18 @@ def aggregate(jobs, keys):
     if not rows:
         return pd.DataFrame(columns=[*keys, "runs"]).set_index(list(keys))
     return pd.DataFrame(rows).set_index(list(keys))
+
+
+def seed_ranges(seeds) -> str:
+    """Sorted integers as runs of consecutive values: ``[0, 1, 2, 5, 7, 8]`` -> ``"0-2 5 7-8"``."""
+    parts, seeds = [], sorted(seeds)
+    start = 0
+    for i in range(1, len(seeds) + 1):
+        if i == len(seeds) or seeds[i] != seeds[i - 1] + 1:
+            first, last = seeds[start], seeds[i - 1]
+            parts.append(str(first) if first == last else f"{first}-{last}")
+            start = i
+    return " ".join(parts)
 
 
 def repeats(jobs) -> bool:
@@ -298,9 +310,15 @@ def summary_table(jobs):
 
 
 def _pm(mean, ci):
+    """``mean ± ci`` with 4 and 2 significant digits; a CI below the mean's last shown digit
+    (round-off, such as 150.4 ± 5.7e-15 for a case that ignores the seed) shows as 0."""
     if not np.isfinite(mean):
         return ""
-    return f"{mean:.4g}" if not np.isfinite(ci) else f"{mean:.4g} ± {ci:.2g}"
+    if not np.isfinite(ci):
+        return f"{mean:.4g}"
+    if mean != 0 and ci < 0.5 * 10.0 ** (math.floor(math.log10(abs(mean))) - 3):
+        ci = 0.0
+    return f"{mean:.4g} ± {ci:.2g}"
 
 
 @dataclass
