@@ -97,6 +97,12 @@ def compose_config(overrides=()):
         GlobalHydra.instance().clear()
 
 
+def _first_line(exc):
+    """The first line of an exception's message, or its type's name when it has none."""
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
 def _no_such_option(group, value, options):
     return (
         f"invalid config: {group}={value}: no such option in group '{group}' "
@@ -115,8 +121,7 @@ def _composition_error(exc, overrides):
                 options = _group_options(group)
                 if value not in options:
                     return _no_such_option(group, value, options)
-    text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-    return f"invalid config: {text}"
+    return f"invalid config: {_first_line(exc)}"
 
 
 def _hydra_config_problem(args):
@@ -159,9 +164,9 @@ def _hydra_config_problem(args):
                             return _no_such_option(group, value, options)
                     raise
                 except (HydraException, OmegaConfBaseException) as exc:
-                    parts = [str(exc).strip().splitlines()[0].rstrip(".")]
+                    parts = [_first_line(exc).rstrip(".")]
                     if exc.__cause__ is not None and str(exc.__cause__).strip():
-                        parts.append(str(exc.__cause__).strip().splitlines()[0])
+                        parts.append(_first_line(exc.__cause__))
                     return "invalid config: " + ": ".join(parts)
     finally:
         GlobalHydra.instance().clear()
@@ -232,7 +237,7 @@ def prevalidate(args):
         jobs = _expand_overrides(args)
         problem = _hydra_config_problem(args)
     except (HydraException, OmegaConfBaseException, ValueError) as exc:
-        return f"invalid override: {str(exc).strip().splitlines()[0]}"
+        return f"invalid override: {_first_line(exc)}"
     if problem:
         return problem
     for overrides, cfg in _job_configs(jobs):
@@ -334,24 +339,57 @@ except ImportError:  # pragma: no cover - hydra is a dependency
     _HydraCallback = object
 
 
+def _print_failures(sweep_dir):
+    """Print the failed jobs below ``sweep_dir``; return (number of logs, number failed)."""
+    from .log import find_logs
+
+    try:
+        logs = find_logs(sweep_dir)
+        failures = sweep_failures(sweep_dir)
+    except MsevError:
+        return 0, 0
+    if failures:
+        print(f"msev: {len(failures)} job(s) of the sweep failed:", file=sys.stderr)
+        for path, error in failures:
+            print(f"  {path}: {error}", file=sys.stderr)
+    return len(logs), len(failures)
+
+
 class SweepSummary(_HydraCallback):
     """Hydra callback: after a sweep, print a summary of the failed jobs and flag the exit code.
 
     It reads the logs of the sweep directory, so it works with every launcher (jobs in other
-    processes included).
+    processes included). It also notes the sweep directory for :func:`_sweep_stopped`.
     """
 
+    def on_multirun_start(self, config, **kwargs):
+        _state["sweep_dir"] = str(config.hydra.sweep.dir)
+
     def on_multirun_end(self, config, **kwargs):
-        sweep_dir = config.hydra.sweep.dir
-        try:
-            failures = sweep_failures(sweep_dir)
-        except MsevError:
-            failures = []
-        if failures:
+        _, failed = _print_failures(config.hydra.sweep.dir)
+        if failed:
             _state["sweep_failed"] = True
-            print(f"msev: {len(failures)} job(s) of the sweep failed:", file=sys.stderr)
-            for path, error in failures:
-                print(f"  {path}: {error}", file=sys.stderr)
+
+
+# Launchers whose machinery raises when a job's process dies (SIGKILL, out of memory, a cancelled
+# cluster job): the exception ends the whole sweep, and is reported by _sweep_stopped.
+_LAUNCHER_MODULES = ("joblib", "loky", "submitit", "concurrent.futures")
+
+
+def _sweep_stopped(reason, n_jobs):
+    """Report a sweep that stopped before its end: the reason, the failures, what is left to run."""
+    print(f"msev: the sweep stopped: {reason}", file=sys.stderr)
+    sweep_dir = _state.get("sweep_dir")
+    if sweep_dir is None:
+        return
+    logs, failed = _print_failures(sweep_dir)
+    missing = max(n_jobs - logs, 0)
+    print(
+        f"msev: {logs - failed} of {n_jobs} job(s) complete, {failed} failed, {missing} without a "
+        f"log; to run only those left: the same command with hydra.sweep.dir={sweep_dir} "
+        "resume=true",
+        file=sys.stderr,
+    )
 
 
 def _hydra_app():
@@ -396,15 +434,32 @@ def _skip_sweeper_recomposition():
 
 def cmd_run(args):
     passthrough = {"--help", "-h", "--hydra-help", "--cfg", "-c", "--info", "-i", "--resolve"}
+    overrides = [a for a in args if not a.startswith("-")]
     if not passthrough.intersection(args):
-        overrides = [a for a in args if not a.startswith("-")]
         error = prevalidate(overrides) or _output_dir_problem(args)
         if error:
             return _fail(error.removeprefix("msev: "))
         _skip_sweeper_recomposition()
     sys.argv = ["msev run", *args]
-    _state["sweep_failed"] = False
-    _hydra_app()()
+    _state.update(sweep_failed=False, sweep_dir=None)
+    multirun = "-m" in args or "--multirun" in args
+    if not multirun or os.environ.get("HYDRA_FULL_ERROR"):
+        _hydra_app()()
+        return 1 if _state["sweep_failed"] else 0
+    # Let an exception of the launcher reach this function instead of Hydra's traceback printer.
+    os.environ["HYDRA_FULL_ERROR"] = "1"
+    try:
+        _hydra_app()()
+    except KeyboardInterrupt:
+        _sweep_stopped("interrupted", len(_expand_overrides(overrides)))
+        return 130
+    except Exception as exc:
+        if not type(exc).__module__.startswith(_LAUNCHER_MODULES):
+            raise
+        _sweep_stopped(_first_line(exc), len(_expand_overrides(overrides)))
+        return 1
+    finally:
+        del os.environ["HYDRA_FULL_ERROR"]
     return 1 if _state["sweep_failed"] else 0
 
 

@@ -5,6 +5,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -80,6 +81,50 @@ def test_sigkill_mid_run_leaves_no_log_that_reads_as_complete(tmp_path):
     assert proc.returncode == -signal.SIGKILL
     assert (tmp_path / "killed" / ".hydra").exists()
     assert not (tmp_path / "killed" / "log.h5").exists()
+
+
+def _loky_workers(parent):
+    """PIDs of the joblib (loky) worker processes of ``parent``, from /proc."""
+    pids = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+            cmdline = (stat.parent / "cmdline").read_bytes().decode(errors="replace")
+        except (OSError, IndexError, ValueError):
+            continue
+        if ppid == parent and "loky" in cmdline and "resource_tracker" not in cmdline:
+            pids.append(int(stat.parent.name))
+    return pids
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads worker PIDs from /proc")
+def test_a_killed_worker_stops_the_sweep_with_a_summary_and_resume_finishes_it(tmp_path):
+    args = [
+        "run", "-m", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "plant=armax",
+        "model.order=2", "samples=6000", "seed=1,2", "hydra.sweep.dir=sw",
+    ]  # fmt: skip
+    env = {**os.environ, "HYDRA_FULL_ERROR": ""}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "msev_cli", *args], cwd=tmp_path, env=env,
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    deadline = time.time() + 60
+    while len(_loky_workers(proc.pid)) < 2 and time.time() < deadline:
+        time.sleep(0.2)
+    time.sleep(2.0)  # both workers are inside their job (about 5 s each)
+    workers = _loky_workers(proc.pid)
+    assert workers, "no joblib worker found"
+    os.kill(workers[0], signal.SIGKILL)
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 1
+    assert "Traceback" not in stderr
+    assert "msev: the sweep stopped: A worker process" in stderr
+    assert "of 2 job(s) complete" in stderr and "hydra.sweep.dir=sw resume=true" in stderr
+    complete = [p for p in logs_below(tmp_path / "sw") if read_log(p).complete]
+    assert len(complete) < 2  # the killed job left no complete log
+    again = run_cli(*args, "resume=true", cwd=tmp_path, timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert [read_log(p).status for p in logs_below(tmp_path / "sw")] == ["complete"] * 2
 
 
 def test_resume_skips_complete_jobs_and_reruns_missing_ones(tmp_path):
