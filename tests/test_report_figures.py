@@ -246,6 +246,27 @@ def test_sweep_metric_against_n_plots_the_mean_over_seeds_with_a_95_ci(sweep):
     assert fig.axes[0].get_ylabel() == "RMS tracking error [m]"
 
 
+def test_sweep_panels_do_not_magnify_differences_far_below_the_metric():
+    # the open loop against N in a real sweep: 7.53836 m and 7.53824 m
+    import pandas as pd
+
+    from msev_cli.report.sweep import MIN_SPAN, Pivot, _against
+
+    index = pd.Index([2, 4], name="horizon")
+    flat = pd.DataFrame({2: [7.53836, 7.53824], 4: [7.53836, 7.53824]}, index=index)
+    steep = pd.DataFrame({2: [3.35, 3.62], 4: [3.63, 3.62]}, index=index)
+    none = flat * np.nan
+    panels = [Pivot({}, "adaptive", "m", steep, none), Pivot({}, "open_loop", "m", flat, none)]
+    fig = _against(panels, "title", "m", axis="N")
+    fig.draw_without_rendering()  # the tick formatter sets its offset when drawn
+    wide, narrow = fig.axes
+    lo, hi = narrow.get_ylim()
+    assert hi - lo == pytest.approx(MIN_SPAN * 7.53836)
+    assert lo < 7.53824 and 7.53836 < hi
+    assert not narrow.yaxis.get_major_formatter().get_offset()
+    assert wide.get_ylim()[1] - wide.get_ylim()[0] < 0.5  # a real difference keeps its zoom
+
+
 def test_sweep_metric_against_order_has_one_line_per_horizon(sweep):
     runs, figs = sweep
     ax = next(a for a in figs["sweep_saturation_pct_vs_order"].axes if a.get_title() == "adaptive")

@@ -46,6 +46,7 @@ STYLE = {
     "ytick.labelsize": 9,
     "legend.fontsize": 9,
     "axes.grid": True,
+    "axes.formatter.useoffset": False,  # tick labels show the values, not "+7.538" and residues
     "grid.alpha": 0.35,
     "grid.linewidth": 0.5,
     "lines.linewidth": 1.0,

@@ -479,6 +479,27 @@ def _size(panels):
     return (6.4, 3.6) if len(panels) <= 2 else (9.6, 3.6)
 
 
+MIN_SPAN = 0.02
+"""Smallest y-span of a metric-against-parameter panel, relative to the largest value shown."""
+
+
+def _min_span(ax, values, rel=MIN_SPAN):
+    """Widen the y-limits of ``ax`` to at least ``rel`` times the largest ``|values|``.
+
+    A case that the swept factor hardly touches (the open loop against N: 7.5382 m and 7.5384 m)
+    would otherwise fill the axis with differences far below the metric's size.
+    """
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return
+    need = rel * float(np.max(np.abs(v)))
+    lo, hi = ax.get_ylim()
+    if hi - lo < need:
+        mid = 0.5 * (float(v.min()) + float(v.max()))
+        ax.set_ylim(mid - 0.5 * need, mid + 0.5 * need)
+
+
 def _against(panels, title, label, axis):
     fig, axes = new_figure(title, 1, len(panels), figsize=_size(panels))
     axes = np.atleast_1d(axes).ravel()
@@ -486,6 +507,7 @@ def _against(panels, title, label, axis):
         mean, ci = _drop_empty(p.mean, p.ci)
         mean, ci = (mean, ci) if axis == "N" else (mean.T, ci.T)
         x = np.asarray(mean.index, dtype=float)
+        shown = []
         for col in mean.columns:
             y = mean[col].to_numpy(dtype=float)
             other = "n" if axis == "N" else "N"
@@ -494,6 +516,8 @@ def _against(panels, title, label, axis):
             ok = np.isfinite(half) & np.isfinite(y)
             if ok.any():
                 ax.vlines(x[ok], (y - half)[ok], (y + half)[ok], color=line.get_color(), lw=1.0)
+            shown += [y, (y - half)[ok], (y + half)[ok]]
+        _min_span(ax, np.concatenate(shown))
         ax.set_title(p.case, fontsize=9)
         ax.set_xlabel("prediction horizon N" if axis == "N" else "model order n")
         ax.set_xticks(x)
