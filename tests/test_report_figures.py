@@ -250,7 +250,7 @@ def test_sweep_panels_do_not_magnify_differences_far_below_the_metric():
     # the open loop against N in a real sweep: 7.53836 m and 7.53824 m
     import pandas as pd
 
-    from msev_cli.report.sweep import MIN_SPAN, Pivot, _against
+    from msev_cli.report.sweep import MIN_SPAN, Pivot, _against, _heatmap
 
     index = pd.Index([2, 4], name="horizon")
     flat = pd.DataFrame({2: [7.53836, 7.53824], 4: [7.53836, 7.53824]}, index=index)
@@ -265,6 +265,22 @@ def test_sweep_panels_do_not_magnify_differences_far_below_the_metric():
     assert lo < 7.53824 and 7.53836 < hi
     assert not narrow.yaxis.get_major_formatter().get_offset()
     assert wide.get_ylim()[1] - wide.get_ylim()[0] < 0.5  # a real difference keeps its zoom
+    heat = _heatmap(panels, "title", "m")
+    heat.draw_without_rendering()
+    images = [ax.images[0] for ax in heat.axes if ax.images]
+    lo, hi = images[1].get_clim()
+    assert hi - lo == pytest.approx(MIN_SPAN * 7.53836) and lo < 7.53824 < 7.53836 < hi
+    assert images[0].get_clim() == (3.35, 3.63)
+    # annotations in a colour that reads on their cell: the same for cells of the same colour
+    maps = [ax for ax in heat.axes if ax.images]
+    colours = {t.get_color() for t in maps[1].texts}  # the open-loop panel: one colour, mid-scale
+    assert len(maps[1].texts) == 4 and len(colours) == 1
+    dark = next(t for t in maps[0].texts if t.get_text() == "3.35")  # viridis' dark end
+    assert dark.get_color() == "white"
+    for ax in heat.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            formatter = axis.get_major_formatter()
+            assert not getattr(formatter, "get_offset", lambda: "")(), ax.get_title()
 
 
 def test_sweep_metric_against_order_has_one_line_per_horizon(sweep):

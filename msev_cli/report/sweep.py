@@ -483,21 +483,19 @@ MIN_SPAN = 0.02
 """Smallest y-span of a metric-against-parameter panel, relative to the largest value shown."""
 
 
-def _min_span(ax, values, rel=MIN_SPAN):
-    """Widen the y-limits of ``ax`` to at least ``rel`` times the largest ``|values|``.
+def _span_at_least(lo, hi, values, rel=MIN_SPAN):
+    """``(lo, hi)``, widened about the middle of ``values`` to at least ``rel`` × max ``|values|``.
 
     A case that the swept factor hardly touches (the open loop against N: 7.5382 m and 7.5384 m)
-    would otherwise fill the axis with differences far below the metric's size.
+    would otherwise fill an axis or a colour scale with differences far below the metric's size.
     """
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v)]
-    if v.size == 0:
-        return
-    need = rel * float(np.max(np.abs(v)))
-    lo, hi = ax.get_ylim()
-    if hi - lo < need:
-        mid = 0.5 * (float(v.min()) + float(v.max()))
-        ax.set_ylim(mid - 0.5 * need, mid + 0.5 * need)
+    need = rel * float(np.max(np.abs(v))) if v.size else 0.0
+    if hi - lo >= need:
+        return lo, hi
+    mid = 0.5 * (float(v.min()) + float(v.max()))
+    return mid - 0.5 * need, mid + 0.5 * need
 
 
 def _against(panels, title, label, axis):
@@ -517,7 +515,7 @@ def _against(panels, title, label, axis):
             if ok.any():
                 ax.vlines(x[ok], (y - half)[ok], (y + half)[ok], color=line.get_color(), lw=1.0)
             shown += [y, (y - half)[ok], (y + half)[ok]]
-        _min_span(ax, np.concatenate(shown))
+        ax.set_ylim(*_span_at_least(*ax.get_ylim(), np.concatenate(shown)))
         ax.set_title(p.case, fontsize=9)
         ax.set_xlabel("prediction horizon N" if axis == "N" else "model order n")
         ax.set_xticks(x)
@@ -542,7 +540,12 @@ def _heatmap(panels, title, label):
     for ax, p in zip(axes, panels, strict=True):
         mean, _ = _drop_empty(p.mean, p.ci)
         values = mean.to_numpy(dtype=float)
-        image = ax.imshow(values, origin="lower", aspect="auto", cmap="viridis")
+        finite = values[np.isfinite(values)]
+        vmin, vmax = (finite.min(), finite.max()) if finite.size else (0.0, 1.0)
+        vmin, vmax = _span_at_least(vmin, vmax, finite)
+        image = ax.imshow(
+            values, origin="lower", aspect="auto", cmap="viridis", vmin=vmin, vmax=vmax
+        )
         ax.grid(False)
         ax.set_xticks(range(values.shape[1]))
         ax.set_xticklabels([str(c) for c in mean.columns])
@@ -552,13 +555,13 @@ def _heatmap(panels, title, label):
         if ax is axes[0]:
             ax.set_ylabel("prediction horizon N")
         ax.set_title(p.case, fontsize=9)
-        finite = values[np.isfinite(values)]
-        middle = (finite.min() + finite.max()) / 2 if finite.size else 0.0
         for i in range(values.shape[0]):
             for j in range(values.shape[1]):
                 if np.isfinite(values[i, j]):
-                    color = "black" if values[i, j] > middle else "white"
+                    r, g, b, _ = image.cmap(image.norm(values[i, j]))
+                    color = "black" if 0.299 * r + 0.587 * g + 0.114 * b > 0.5 else "white"
                     ax.text(j, i, f"{values[i, j]:.3g}", ha="center", va="center",
                             fontsize=8, color=color)  # fmt: skip
-        fig.colorbar(image, ax=ax, label=label if ax is axes[-1] else None)
+        bar = fig.colorbar(image, ax=ax, label=label if ax is axes[-1] else None)
+        bar.ax.ticklabel_format(useOffset=False)
     return fig
