@@ -1,4 +1,5 @@
-"""Small on-disk cache for derived arrays (nominal control, prior model): content-keyed, atomic."""
+"""On-disk caches: derived arrays (nominal control, prior model), content-keyed and written
+atomically, and the guard that keeps numba's cache of msev's compiled kernels fresh."""
 
 from __future__ import annotations
 
@@ -56,3 +57,72 @@ def load_npz(path):
             return {k: data[k].copy() for k in data.files}
     except (OSError, ValueError, KeyError):
         return None
+
+
+# --------------------------------------------------------------------------------------------
+# numba's cache of the compiled kernels
+
+STAMP_NAME = "msev-kernels.stamp"
+"""File beside numba's cache files that records the :func:`code_fingerprint` they were built from."""
+
+_checked: set = set()
+
+
+def compiled_sources() -> list[Path]:
+    """The source files of msev's compiled kernels and of the code they inline: the plant package,
+    the trajectory and the nominal control."""
+    root = Path(__file__).resolve().parent
+    return sorted((root / "plant").glob("*.py")) + [root / "trajectory.py", root / "nominal.py"]
+
+
+def code_fingerprint(files=None) -> str:
+    """SHA-256 of the names and contents of ``files`` (default :func:`compiled_sources`)."""
+    h = hashlib.sha256()
+    for f in compiled_sources() if files is None else files:
+        h.update(Path(f).name.encode())
+        h.update(Path(f).read_bytes())
+    return h.hexdigest()
+
+
+def drop_stale_kernels(kernel) -> bool:
+    """Delete numba's cached kernels beside ``kernel`` if msev's compiled sources have changed.
+
+    numba keys a cached function on its own source file only: a kernel that inlines a function
+    from another file (``integrate.step`` calls ``aerosonde.forces_moments``), or a constant of
+    ``params.py``, is loaded from disk unchanged after that file is edited. A stamp file
+    (:data:`STAMP_NAME`) in the cache directory of ``kernel`` records the
+    :func:`code_fingerprint` the files there were built from. When it differs, every cached
+    kernel of msev's modules in that directory is deleted, so that numba compiles them again,
+    and the stamp is rewritten. Other files in the directory are left alone.
+
+    Call it at the end of each module that defines kernels, before any of them runs; the work is
+    done once per process and directory. Returns whether files were deleted.
+    """
+    try:
+        cache_dir = Path(kernel.stats.cache_path)
+    except (AttributeError, TypeError):  # pragma: no cover - numba caching unavailable
+        return False
+    if cache_dir in _checked:
+        return False
+    _checked.add(cache_dir)
+    fingerprint = code_fingerprint()
+    stamp = cache_dir / STAMP_NAME
+    try:
+        if stamp.read_text() == fingerprint:
+            return False
+    except OSError:
+        pass
+    modules = {p.stem for p in compiled_sources()}
+    dropped = False
+    for path in cache_dir.glob("*.nb[ic]"):
+        if path.name.split(".", 1)[0] in modules:
+            try:
+                path.unlink()
+                dropped = True
+            except OSError:  # pragma: no cover - removed by a parallel process
+                pass
+    try:
+        atomic_write_text(stamp, fingerprint)
+    except OSError:  # pragma: no cover - read-only cache directory
+        pass
+    return dropped

@@ -57,7 +57,7 @@ import numba
 import numpy as np
 
 from . import trajectory as _trajectory
-from .cache import atomic_savez, atomic_write_text, content_key
+from .cache import atomic_savez, code_fingerprint, content_key, drop_stale_kernels
 from .config import as_int
 from .errors import ConfigError, SimulationFailure
 from .plant import integrate as _integrate
@@ -475,81 +475,6 @@ def search_chunk(
     return -1, 0, guess, slope
 
 
-#: Every compiled kernel of this module, callees before callers (the order of a recompilation).
-_KERNELS = (predict, deflection, deflection_cost, _snap, secant_search)
-_fresh = False
-
-
-def _code_files():
-    """The source files whose code the compiled kernels link in."""
-    root = Path(__file__).resolve().parent
-    return sorted((root / "plant").glob("*.py")) + [root / "trajectory.py", root / "nominal.py"]
-
-
-def _code_fingerprint():
-    """SHA-256 of :func:`_code_files`: the plant package, the trajectory and this module (numba does
-    not invalidate a cached caller when a callee in another file changes)."""
-    h = hashlib.sha256()
-    for f in _code_files():
-        h.update(f.name.encode())
-        h.update(f.read_bytes())
-    return h.hexdigest()
-
-
-def _stamp_path():
-    """The stamp file beside the kernels' numba cache (``None`` if there is no cache locator)."""
-    try:
-        return Path(deflection_cost.stats.cache_path) / "msev_nominal_kernels.stamp"
-    except (AttributeError, TypeError):  # pragma: no cover - caching unavailable
-        return None
-
-
-def _loaded_from_disk():
-    """Whether any kernel of this process came from numba's disk cache."""
-    return any(sum(kernel.stats.cache_hits.values()) for kernel in _KERNELS)
-
-
-def _compile_kernels(x0, params, table, mode):
-    """Compile, or load from the disk cache, every kernel for the types the search uses."""
-    predict(x0, 0.0, 1, 0.5, 1, 0.0, params)
-    deflection_cost(0.0, x0, 1, 0.5, 1, 0.0, params, table, mode)
-    _snap(0.0, 0.0, -0.25, 0.25, 1e-3, x0, 1, 0.5, 1, 0.0, params, table, mode)
-    secant_search(0.0, np.nan, -0.25, 0.25, 0.01, 1e-5, 1, 1e-3, x0, 1, 0.5, 1, 0.0, params, table,
-                  mode)  # fmt: skip
-
-
-def _ensure_fresh_kernels(x0, params, table, mode):
-    """Compile (or load) the kernels, and recompile them if the code they link in has changed.
-
-    Numba's on-disk cache keys a function on its own source file only, so a kernel loaded from
-    disk may carry an old copy of the plant's code. A stamp file beside the kernels' cache records
-    the fingerprint (:func:`_code_fingerprint`) of the code they were built from. When it differs
-    from the current one and some kernel came from the disk cache, every kernel is recompiled
-    afresh (``Dispatcher.recompile``, callees first); then the stamp is rewritten. Done once per
-    process.
-    """
-    global _fresh
-    if _fresh:
-        return
-    _compile_kernels(x0, params, table, mode)
-    fingerprint = _code_fingerprint()
-    stamp = _stamp_path()
-    try:
-        old = stamp.read_text() if stamp is not None and stamp.exists() else None
-    except OSError:  # pragma: no cover - unreadable cache directory
-        old = None
-    if old != fingerprint:
-        if _loaded_from_disk():
-            for kernel in _KERNELS:
-                kernel.recompile()
-        if stamp is not None:
-            try:
-                atomic_write_text(stamp, fingerprint)
-            except OSError:  # pragma: no cover - read-only cache directory
-                pass
-    _fresh = True
-
-
 # --------------------------------------------------------------------------------------------------
 # results
 
@@ -845,7 +770,6 @@ def _compute(aircraft, trajectory, T, samples, horizon, cfg, progress):
     evals = np.zeros(K, dtype=np.int64)
     limited = np.zeros(K, dtype=np.bool_)
     xs[0] = x0
-    _ensure_fresh_kernels(x0, params, table, mode)
     guess = min(max(float(np.asarray(trim.u)[_st.DE]), lo), hi)
     slope = np.nan  # secant: estimated by a finite difference at the first sample
     code0 = int(_integrate.domain_error(x0, params))
@@ -969,7 +893,7 @@ def cache_key(aircraft, trajectory, T, samples, horizon, nominal_section):
     payload = {
         "format": CACHE_FORMAT,
         "plant": _plant_identity(aircraft, T),
-        "code": _code_fingerprint(),
+        "code": code_fingerprint(),
         "trajectory": _plain(trajectory.config),
         "T": repr(T),
         "horizon": N,
@@ -1075,3 +999,7 @@ def load_or_compute_nominal(
         result = _compute(aircraft, trajectory, T, samples, horizon, cfg, progress)
         save_result(path, result, key)
     return check_feasibility(result, cfg["infeasible_run"], cfg["on_infeasible"]), hit
+
+
+# numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
+drop_stale_kernels(deflection_cost)

@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from .cache import drop_stale_kernels
 from .config import as_int
 from .errors import ConfigError
 
@@ -363,3 +364,7 @@ def _eval_many(xb, yb, mb, s):
     if arr.ndim == 0:
         return float(out[0])
     return out.reshape(arr.shape)
+
+
+# numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
+drop_stale_kernels(hermite_eval)

@@ -384,7 +384,7 @@ def test_the_cache_format_and_the_code_are_in_the_key(aircraft, short, monkeypat
     monkeypatch.setattr(nm, "CACHE_FORMAT", nm.CACHE_FORMAT + 1)
     assert nm.cache_key(aircraft, short, T, 8, 2, None) != key
     monkeypatch.undo()
-    monkeypatch.setattr(nm, "_code_fingerprint", lambda: "0" * 64)
+    monkeypatch.setattr(nm, "code_fingerprint", lambda: "0" * 64)
     assert nm.cache_key(aircraft, short, T, 8, 2, None) != key
 
 
@@ -483,50 +483,3 @@ def test_progress_bar_only_on_a_terminal(aircraft, short, monkeypatch, capsys):
     assert tty.getvalue() == ""
     nm.compute_nominal(aircraft, short, T, 30, 2, progress=True)
     assert "nominal N=2" in tty.getvalue()
-
-
-# -- compiled kernels -------------------------------------------------------------------------------
-
-
-@pytest.mark.parametrize(
-    ("stamp", "from_disk", "recompiled"),
-    [
-        ("old-code", True, True),  # kernels from disk, built from other code: rebuild
-        (None, True, True),  # no stamp yet, kernels from disk: unknown origin, rebuild
-        ("old-code", False, False),  # compiled in this process: already fresh
-        ("new-code", True, False),  # stamp matches: nothing to do
-    ],
-)
-def test_stale_kernels_are_recompiled(
-    aircraft, short, tmp_path, monkeypatch, stamp, from_disk, recompiled
-):
-    path = tmp_path / "stamp"
-    if stamp is not None:
-        path.write_text(stamp)
-    calls = []
-    monkeypatch.setattr(nm, "_fresh", False)
-    monkeypatch.setattr(nm, "_stamp_path", lambda: path)
-    monkeypatch.setattr(nm, "_code_fingerprint", lambda: "new-code")
-    monkeypatch.setattr(nm, "_loaded_from_disk", lambda: from_disk)
-    for kernel in nm._KERNELS:
-        monkeypatch.setattr(kernel, "recompile", lambda k=kernel: calls.append(k))
-    x0 = short.initial_state(aircraft)
-    nm._ensure_fresh_kernels(x0, aircraft.params, short.table(), short.mode)
-    assert calls == (list(nm._KERNELS) if recompiled else [])
-    assert path.read_text() == "new-code"
-    assert nm._fresh
-    nm._ensure_fresh_kernels(x0, aircraft.params, short.table(), short.mode)  # once per process
-    assert len(calls) == (len(nm._KERNELS) if recompiled else 0)
-
-
-def test_the_code_fingerprint_covers_the_plant_and_the_trajectory(tmp_path, monkeypatch):
-    pkg = ROOT / "msev_cli"
-    expected = sorted((pkg / "plant").glob("*.py")) + [pkg / "trajectory.py", pkg / "nominal.py"]
-    assert [p.resolve() for p in nm._code_files()] == [p.resolve() for p in expected]
-    fake = [tmp_path / "a.py", tmp_path / "b.py"]
-    for f in fake:
-        f.write_text("x = 1\n")
-    monkeypatch.setattr(nm, "_code_files", lambda: fake)
-    before = nm._code_fingerprint()
-    fake[1].write_text("x = 2\n")
-    assert nm._code_fingerprint() != before

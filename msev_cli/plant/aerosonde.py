@@ -19,6 +19,7 @@ complex-step method.
 import numpy as np
 from numba import njit
 
+from ..cache import drop_stale_kernels
 from .params import (
     AR,
     ATMOSPHERE,
@@ -279,3 +280,7 @@ def forces_moments(x, delta_a, delta_e, delta_r, delta_t, wind, params):
     )
     l_total = l_aero - params[TORQUE_ON] * torque
     return fx, fy, fz, l_total, m_aero, n_aero, thrust, torque
+
+
+# numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
+drop_stale_kernels(forces_moments)

@@ -17,6 +17,7 @@ later runs.
 import numpy as np
 from numba import njit
 
+from ..cache import drop_stale_kernels
 from .aerosonde import forces_moments
 from .params import (
     AIRSPEED_REF,
@@ -311,3 +312,7 @@ def simulate_samples(x0, u_seq, T, n_sub, t0, wind_seq, params, out):
         if code != 0:
             return k + 1, code
     return -1, 0
+
+
+# numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
+drop_stale_kernels(step)

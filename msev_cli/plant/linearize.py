@@ -14,6 +14,7 @@ import numpy as np
 import scipy.linalg
 from numba import njit
 
+from ..cache import drop_stale_kernels
 from . import params as pi
 from .integrate import airframe_derivatives, applied_inputs, ground_track_rate, lateral_loop
 from .state import DA, DE, DR, N_INPUTS, N_STATES, PHI, P, R, U, V, W, Y
@@ -169,3 +170,7 @@ def discretize(A, B, T):
     big[:n, n:] = B
     e = scipy.linalg.expm(big * T)
     return e[:n, :n], e[:n, n:]
+
+
+# numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
+drop_stale_kernels(_complex_step)

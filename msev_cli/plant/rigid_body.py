@@ -12,6 +12,7 @@ linearisation in :mod:`msev_cli.plant.linearize` can call them.
 import numpy as np
 from numba import njit
 
+from ..cache import drop_stale_kernels
 from .state import PHI, PSI, THETA, P, Q, R, U, V, W, X, Y, Z
 
 
@@ -133,3 +134,7 @@ def rigid_body_derivatives(x, fx, fy, fz, l, m, n, mass, jx, jy, jz, jxz, g, out
 
     out[X], out[Y], out[Z] = navigation(u, v, w, cph, sph, cth, sth, cps, sps)
     return out
+
+
+# numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
+drop_stale_kernels(rigid_body_derivatives)

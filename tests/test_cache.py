@@ -1,0 +1,95 @@
+"""The guard on numba's disk cache of the compiled kernels: an edited callee is never loaded stale."""
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from msev_cli import cache
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def fake_kernel(cache_dir):
+    return SimpleNamespace(stats=SimpleNamespace(cache_path=str(cache_dir)))
+
+
+def test_the_fingerprint_covers_the_plant_the_trajectory_and_the_nominal_control(tmp_path):
+    pkg = ROOT / "msev_cli"
+    expected = sorted((pkg / "plant").glob("*.py")) + [pkg / "trajectory.py", pkg / "nominal.py"]
+    assert [p.resolve() for p in cache.compiled_sources()] == [p.resolve() for p in expected]
+    files = [tmp_path / "a.py", tmp_path / "b.py"]
+    for f in files:
+        f.write_text("x = 1\n")
+    before = cache.code_fingerprint(files)
+    files[1].write_text("x = 2\n")
+    assert cache.code_fingerprint(files) != before
+
+
+@pytest.mark.parametrize(
+    ("stamp", "dropped"),
+    [("old-code", True), (None, True), ("current", False)],  # current: the present fingerprint
+)
+def test_stale_cache_files_of_msev_kernels_are_deleted_and_the_stamp_renewed(
+    tmp_path, monkeypatch, stamp, dropped
+):
+    monkeypatch.setattr(cache, "_checked", set())
+    ours = ["integrate.step-202.py311.nbi", "integrate.step-202.py311.1.nbc",
+            "nominal.predict-216.py311.nbi"]  # fmt: skip
+    theirs = ["otherpkg.f-1.py311.nbi", "integrate.py"]
+    for name in ours + theirs:
+        (tmp_path / name).write_text("x")
+    fingerprint = cache.code_fingerprint()
+    if stamp is not None:
+        (tmp_path / cache.STAMP_NAME).write_text(fingerprint if stamp == "current" else stamp)
+    assert cache.drop_stale_kernels(fake_kernel(tmp_path)) is dropped
+    left = {p.name for p in tmp_path.iterdir()} - {cache.STAMP_NAME}
+    assert left == (set(theirs) if dropped else set(ours + theirs))
+    assert (tmp_path / cache.STAMP_NAME).read_text() == fingerprint
+    for name in ours:  # once per process and directory
+        (tmp_path / name).write_text("x")
+    (tmp_path / cache.STAMP_NAME).write_text("old-code")
+    assert cache.drop_stale_kernels(fake_kernel(tmp_path)) is False
+
+
+DERIVATIVES = """
+import numpy as np
+from msev_cli.plant import load, state
+ac = load("aerosonde")
+x = np.zeros(12); x[state.U] = 25.0; x[state.Z] = -100.0
+print(repr(ac.derivatives(x, [0.0, -0.1, 0.0]).tolist()))
+"""
+
+
+def test_an_edited_callee_in_another_file_is_not_loaded_stale(tmp_path):
+    # integrate.airframe_derivatives inlines aerosonde.density; numba alone would reload the
+    # cached integrate kernel after aerosonde.py changes, with the old density in it.
+    src = tmp_path / "src"
+    ignore = shutil.ignore_patterns("__pycache__")
+    shutil.copytree(ROOT / "msev_cli", src / "msev_cli", ignore=ignore)
+    shutil.copytree(ROOT / "conf", src / "msev_cli" / "conf", ignore=ignore)
+
+    def derivatives(cache_dir=None):
+        env = {**os.environ, "PYTHONPATH": str(src)}
+        env.pop("NUMBA_CACHE_DIR", None)
+        if cache_dir is not None:
+            env["NUMBA_CACHE_DIR"] = str(cache_dir)
+        out = subprocess.run([sys.executable, "-c", DERIVATIVES], cwd=tmp_path, env=env,
+                             capture_output=True, text=True, check=True)  # fmt: skip
+        return np.array(eval(out.stdout))  # noqa: S307 - our own repr of a list of floats
+
+    first = derivatives()
+    assert list((src / "msev_cli" / "plant" / "__pycache__").glob("integrate.*.nbi"))
+    aerosonde = src / "msev_cli" / "plant" / "aerosonde.py"
+    text = aerosonde.read_text()
+    assert text.count("    rho = params[RHO]\n") == 1
+    aerosonde.write_text(text.replace("    rho = params[RHO]\n", "    rho = 2.0 * params[RHO]\n"))
+    edited = derivatives()
+    fresh = derivatives(cache_dir=tmp_path / "fresh-cache")
+    assert not np.allclose(edited, first)
+    np.testing.assert_array_equal(edited, fresh)
