@@ -435,6 +435,12 @@ def _skip_sweeper_recomposition():
 def cmd_run(args):
     passthrough = {"--help", "-h", "--hydra-help", "--cfg", "-c", "--info", "-i", "--resolve"}
     overrides = [a for a in args if not a.startswith("-")]
+    multirun = "-m" in args or "--multirun" in args
+    shown = {"--cfg", "-c", "--info", "-i"}.intersection(args)
+    if multirun and shown:
+        return _fail(
+            f"-m cannot be combined with {sorted(shown)[0]}: Hydra runs one mode at a time"
+        )
     if not passthrough.intersection(args):
         error = prevalidate(overrides) or _output_dir_problem(args)
         if error:
@@ -442,7 +448,6 @@ def cmd_run(args):
         _skip_sweeper_recomposition()
     sys.argv = ["msev run", *args]
     _state.update(sweep_failed=False, sweep_dir=None)
-    multirun = "-m" in args or "--multirun" in args
     if not multirun or os.environ.get("HYDRA_FULL_ERROR"):
         _hydra_app()()
         return 1 if _state["sweep_failed"] else 0

@@ -91,3 +91,11 @@ def test_plain_pip_install_finds_configs_without_the_checkout(tmp_path):
         cwd=work, env=env, capture_output=True, text=True,
     )  # fmt: skip
     assert Path(check.stdout.strip()).is_relative_to(target)
+
+
+def test_sweep_and_print_config_together_is_one_line(tmp_path):
+    proc = run_cli("run", "-m", "--cfg", "job", "plant=armax", "seed=1,2", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == (
+        "msev: -m cannot be combined with --cfg: Hydra runs one mode at a time"
+    )
