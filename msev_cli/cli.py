@@ -143,17 +143,17 @@ def _hydra_config_problem(args):
         if not key.lstrip("+~").startswith(("hydra.", "hydra/")):
             continue
         if o.is_sweep_override():
-            axes.append([(key, v) for v in o.sweep_string_iterator()])
+            axes.append([f"{key}={v}" for v in o.sweep_string_iterator()])
         else:
-            axes.append([(key, o.input_line)])
+            axes.append([o.input_line])
     if not axes:
         return None
     GlobalHydra.instance().clear()
     try:
         with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
             loader = GlobalHydra.instance().config_loader()
-            for combo in itertools.product(*axes):
-                lines = [v if "=" in v else f"{k}={v}" for k, v in combo]
+            for lines in itertools.product(*axes):
+                lines = list(lines)
                 try:
                     compose(config_name="config", overrides=lines, return_hydra_config=True)
                 except MissingConfigException:

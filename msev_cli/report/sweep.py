@@ -480,7 +480,8 @@ def _size(panels):
 
 
 MIN_SPAN = 0.02
-"""Smallest y-span of a metric-against-parameter panel, relative to the largest value shown."""
+"""Smallest span of a sweep figure's value scale (a panel's y axis, a heat map's colours), relative
+to the largest value shown."""
 
 
 def _span_at_least(lo, hi, values, rel=MIN_SPAN):
