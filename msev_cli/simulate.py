@@ -114,25 +114,11 @@ def run_case(
         for key in ("eps", "theta", "gain", "xhat"):
             arr[key][k] = diag[key]
     arr.update(plant.arrays())
-    arr["time_constant"] = _armax_time_constants(arr["theta"][:, :n], T)
+    arr["time_constant"] = armax_time_constant(arr["theta"][:, :n], T)
     events = {**controller.events(), "du_clips": clips}
     result = CaseResult(controller.name, arr, events, status, failed_step, reason)
     result.metrics = case_metrics(arr["tracking_error"], arr["du"], arr.get("saturated", None))
     return result
-
-
-def _armax_time_constants(a_rows, T):
-    """:func:`~msev_cli.plant.time_constants.armax_time_constant` of each row of Â (NaN rows give
-    NaN); repeated rows (a fixed model) are computed once."""
-    done = {}
-    out = np.full(len(a_rows), np.nan)
-    for k, a in enumerate(a_rows):
-        if np.all(np.isfinite(a)):
-            key = a.tobytes()
-            if key not in done:
-                done[key] = armax_time_constant(a, T)
-            out[k] = done[key]
-    return out
 
 
 @dataclass

@@ -35,7 +35,6 @@ from .state import DE, Z
 #: count as the integrator. The linearised model's slowest non-integrator mode is at about
 #: 0.2 rad/s along the default trajectory, well clear of it.
 DEFAULT_ZERO_TOL = 0.02
-"""rad/s: a mode slower than 1000 s is treated as an integrator."""
 DEFAULT_RESIDUE_TOL = 1e-3
 
 
@@ -130,9 +129,23 @@ def dominant_time_constant_continuous(
 
 def armax_poles(a):
     """Discrete poles of ``A(q^-1) = 1 + a1 q^-1 + ... + an q^-n`` (eq. 7): roots of
-    ``z^n + a1 z^(n-1) + ... + an``."""
-    a = np.atleast_1d(np.asarray(a, dtype=float))
-    return np.roots(np.concatenate(([1.0], a)))
+    ``z^n + a1 z^(n-1) + ... + an``, the eigenvalues of its companion matrix (as in
+    :func:`numpy.roots`).
+
+    ``a`` of shape (n,) gives n poles; ``a`` of shape (K, n) gives (K, n), one row per
+    polynomial, in one batched eigenvalue call.
+    """
+    a = np.asarray(a, dtype=float)
+    rows = np.atleast_2d(a)
+    K, n = rows.shape
+    if n == 0:
+        z = np.zeros((K, 0))
+    else:
+        companion = np.zeros((K, n, n))
+        companion[:, 0, :] = -rows
+        companion[:, np.arange(1, n), np.arange(n - 1)] = 1.0
+        z = np.linalg.eigvals(companion)
+    return z[0] if a.ndim < 2 else z
 
 
 def armax_time_constant(a, T, *, zero_tol=DEFAULT_ZERO_TOL, return_pole=False):
@@ -140,8 +153,9 @@ def armax_time_constant(a, T, *, zero_tol=DEFAULT_ZERO_TOL, return_pole=False):
 
     Parameters
     ----------
-    a : array_like, shape (n,)
-        ``[a1, ..., an]`` of ``A(q^-1)`` in eq. (7).
+    a : array_like, shape (n,) or (K, n)
+        ``[a1, ..., an]`` of ``A(q^-1)`` in eq. (7); a 2-D array gives the time constant of
+        every row (one per sample of an estimate), and a row with a non-finite entry gives NaN.
     T : float
         Sampling period [s].
     zero_tol : float
@@ -153,24 +167,35 @@ def armax_time_constant(a, T, *, zero_tol=DEFAULT_ZERO_TOL, return_pole=False):
 
     Returns
     -------
-    tau : float
+    tau : float or ndarray, shape (K,)
         ``inf`` when the dominant pole has ``|z| >= 1`` (it does not decay), ``nan`` when no pole
         is left.
-    pole : complex
+    pole : complex or ndarray
         Only with ``return_pole=True``.
     """
     if not T > 0:
         from msev_cli.errors import ConfigError
 
         raise ConfigError("T", T, "sampling period must be > 0 s")
-    z = armax_poles(a)
-    z = z[np.abs(z) > 0.0]
+    a = np.asarray(a, dtype=float)
+    rows = np.atleast_2d(a)
+    tau = np.full(rows.shape[0], np.nan)
+    pole = np.full(rows.shape[0], complex(np.nan))
+    ok = np.all(np.isfinite(rows), axis=1)
+    z = armax_poles(rows[ok]).astype(complex)
     if z.size:
-        lam = np.log(z.astype(complex)) / T
-        z = z[np.abs(lam) >= zero_tol]
-    if z.size == 0:
-        return (np.nan, complex(np.nan)) if return_pole else np.nan
-    dom = z[np.argmax(np.abs(z))]
-    mag = float(np.abs(dom))
-    tau = np.inf if mag >= 1.0 else -T / np.log(mag)
-    return (tau, complex(dom)) if return_pole else tau
+        mag = np.abs(z)
+        with np.errstate(divide="ignore", invalid="ignore"):  # z = 0 is excluded by mag > 0
+            keep = (mag > 0.0) & (np.abs(np.log(z) / T) >= zero_tol)
+        found = keep.any(axis=1)
+        rows_ok = np.arange(len(z))
+        dom = np.argmax(np.where(keep, mag, -1.0), axis=1)
+        m = mag[rows_ok, dom]
+        with np.errstate(divide="ignore"):
+            t = np.where(m >= 1.0, np.inf, -T / np.log(m))
+        where = np.flatnonzero(ok)[found]
+        tau[where] = t[found]
+        pole[where] = z[rows_ok, dom][found]
+    if a.ndim < 2:
+        tau, pole = float(tau[0]), complex(pole[0])
+    return (tau, pole) if return_pole else tau
