@@ -75,6 +75,14 @@ def compiled_sources() -> list[Path]:
     return sorted((root / "plant").glob("*.py")) + [root / "trajectory.py", root / "nominal.py"]
 
 
+def kernel_sources(kernel) -> list[Path]:
+    """The :func:`compiled_sources` whose code ``kernel`` can inline: those of its own package and
+    the packages below it (a plant kernel inlines only plant code; a nominal kernel inlines the
+    plant and the trajectory too)."""
+    home = Path(kernel.py_func.__code__.co_filename).resolve().parent
+    return [f for f in compiled_sources() if f.parent == home or home in f.parents]
+
+
 def code_fingerprint(files=None) -> str:
     """SHA-256 of the names and contents of ``files`` (default :func:`compiled_sources`)."""
     h = hashlib.sha256()
@@ -91,9 +99,10 @@ def drop_stale_kernels(kernel) -> bool:
     from another file (``integrate.step`` calls ``aerosonde.forces_moments``), or a constant of
     ``params.py``, is loaded from disk unchanged after that file is edited. A stamp file
     (:data:`STAMP_NAME`) in the cache directory of ``kernel`` records the
-    :func:`code_fingerprint` the files there were built from. When it differs, every cached
-    kernel of msev's modules in that directory is deleted, so that numba compiles them again,
-    and the stamp is rewritten. Other files in the directory are left alone.
+    :func:`code_fingerprint` of :func:`kernel_sources` the files there were built from. When it
+    differs, every cached kernel of those modules in that directory is deleted, so that numba
+    compiles them again, and the stamp is rewritten. Other files in the directory are left
+    alone; an edit of ``nominal.py`` leaves the plant's cache in place.
 
     Call it at the end of each module that defines kernels, before any of them runs; the work is
     done once per process and directory. Returns whether files were deleted.
@@ -105,14 +114,15 @@ def drop_stale_kernels(kernel) -> bool:
     if cache_dir in _checked:
         return False
     _checked.add(cache_dir)
-    fingerprint = code_fingerprint()
+    sources = kernel_sources(kernel)
+    fingerprint = code_fingerprint(sources)
     stamp = cache_dir / STAMP_NAME
     try:
         if stamp.read_text() == fingerprint:
             return False
     except OSError:
         pass
-    modules = {p.stem for p in compiled_sources()}
+    modules = {p.stem for p in sources}
     dropped = False
     for path in cache_dir.glob("*.nb[ic]"):
         if path.name.split(".", 1)[0] in modules:

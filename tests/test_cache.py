@@ -15,14 +15,28 @@ from msev_cli import cache
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def fake_kernel(cache_dir):
-    return SimpleNamespace(stats=SimpleNamespace(cache_path=str(cache_dir)))
+def fake_kernel(cache_dir, source="nominal.py"):
+    code = SimpleNamespace(co_filename=str(ROOT / "msev_cli" / source))
+    return SimpleNamespace(
+        stats=SimpleNamespace(cache_path=str(cache_dir)), py_func=SimpleNamespace(__code__=code)
+    )
+
+
+def test_a_plant_kernel_depends_on_the_plant_only_a_nominal_kernel_on_everything():
+    pkg = (ROOT / "msev_cli").resolve()
+    plant = cache.kernel_sources(fake_kernel("x", "plant/integrate.py"))
+    assert plant == sorted((pkg / "plant").glob("*.py"))
+    assert cache.kernel_sources(fake_kernel("x", "nominal.py")) == cache.compiled_sources()
+    assert cache.kernel_sources(fake_kernel("x", "trajectory.py")) == cache.compiled_sources()
 
 
 def test_the_fingerprint_covers_the_plant_the_trajectory_and_the_nominal_control(tmp_path):
-    pkg = ROOT / "msev_cli"
-    expected = sorted((pkg / "plant").glob("*.py")) + [pkg / "trajectory.py", pkg / "nominal.py"]
-    assert [p.resolve() for p in cache.compiled_sources()] == [p.resolve() for p in expected]
+    # every module that defines a cached kernel, and the constants modules they inline
+    pkg = (ROOT / "msev_cli").resolve()
+    kernels = {p for p in pkg.rglob("*.py") if "cache=True)" in p.read_text()}
+    assert kernels >= {pkg / "nominal.py", pkg / "trajectory.py", pkg / "plant" / "integrate.py"}
+    inlined = {pkg / "plant" / "params.py", pkg / "plant" / "state.py"}
+    assert kernels | inlined <= set(cache.compiled_sources())
     files = [tmp_path / "a.py", tmp_path / "b.py"]
     for f in files:
         f.write_text("x = 1\n")
@@ -44,7 +58,7 @@ def test_stale_cache_files_of_msev_kernels_are_deleted_and_the_stamp_renewed(
     theirs = ["otherpkg.f-1.py311.nbi", "integrate.py"]
     for name in ours + theirs:
         (tmp_path / name).write_text("x")
-    fingerprint = cache.code_fingerprint()
+    fingerprint = cache.code_fingerprint(cache.kernel_sources(fake_kernel(tmp_path)))
     if stamp is not None:
         (tmp_path / cache.STAMP_NAME).write_text(fingerprint if stamp == "current" else stamp)
     assert cache.drop_stale_kernels(fake_kernel(tmp_path)) is dropped
