@@ -61,22 +61,28 @@ def _group_options(group):
     return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".yaml"))
 
 
-def _expand_overrides(args):
-    """All jobs' override lists for ``args`` (the cartesian product of sweeps), hydra.* excluded."""
+def _override_axes(args, hydra=False):
+    """The overrides of ``args`` as sweep axes: one list of ``key=value`` lines per override (one
+    line unless it sweeps), for msev's keys, or with ``hydra=True`` for Hydra's own."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
-    parser = OverridesParser.create()
-    choices = []
-    for override in parser.parse_overrides(args):
+    from .config import is_hydra_key
+
+    axes = []
+    for override in OverridesParser.create().parse_overrides(args):
         key = override.get_key_element()
-        if key.lstrip("+~").startswith(("hydra.", "hydra/")) or key.lstrip("+~") == "hydra":
+        if is_hydra_key(key) != hydra:
             continue
         if override.is_sweep_override():
-            values = list(override.sweep_string_iterator())
-            choices.append([f"{key}={v}" for v in values])
+            axes.append([f"{key}={v}" for v in override.sweep_string_iterator()])
         else:
-            choices.append([override.input_line])
-    return [list(combo) for combo in itertools.product(*choices)]
+            axes.append([override.input_line])
+    return axes
+
+
+def _expand_overrides(args):
+    """All jobs' override lists for ``args`` (the cartesian product of sweeps), hydra.* excluded."""
+    return [list(combo) for combo in itertools.product(*_override_axes(args))]
 
 
 def compose_config(overrides=()):
@@ -133,19 +139,10 @@ def _hydra_config_problem(args):
     """
     from hydra import compose, initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
-    from hydra.core.override_parser.overrides_parser import OverridesParser
     from hydra.errors import HydraException, MissingConfigException
     from omegaconf.errors import OmegaConfBaseException
 
-    axes = []
-    for o in OverridesParser.create().parse_overrides(args):
-        key = o.get_key_element()
-        if not key.lstrip("+~").startswith(("hydra.", "hydra/")):
-            continue
-        if o.is_sweep_override():
-            axes.append([f"{key}={v}" for v in o.sweep_string_iterator()])
-        else:
-            axes.append([o.input_line])
+    axes = _override_axes(args, hydra=True)
     if not axes:
         return None
     GlobalHydra.instance().clear()
@@ -218,9 +215,7 @@ def _job_configs(jobs):
                             rule = "no such key in the configuration (msev run --help lists them)"
                             raise ConfigError(o.key_or_group, o.value(), rule) from None
                     yield overrides, OmegaConf.to_container(cfg, resolve=True)
-                except ConfigError as exc:
-                    yield overrides, exc
-                except (HydraException, OmegaConfBaseException) as exc:
+                except (ConfigError, HydraException, OmegaConfBaseException) as exc:
                     yield overrides, exc
     finally:
         GlobalHydra.instance().clear()
@@ -272,16 +267,10 @@ def _task(cfg):
             # a job that the up-front check could not see (e.g. from a sweeper config): record it
             from pathlib import Path
 
-            from .log import LOG_NAME, config_to_yaml, write_log
+            from .log import LOG_NAME, write_failed_log
 
-            write_log(
-                Path(hc.runtime.output_dir) / LOG_NAME,
-                config_yaml=config_to_yaml(plain),
-                status="failed",
-                datasets={},
-                attrs={"overrides": list(hc.overrides.task)},
-                error=str(exc),
-            )
+            path = Path(hc.runtime.output_dir) / LOG_NAME
+            write_failed_log(path, plain, str(exc), overrides=hc.overrides.task)
             return "failed"
         sys.exit(2)
     progress = config["progress"] and sys.stderr.isatty()
@@ -317,12 +306,12 @@ def _complete_log_exists(out_dir, config):
     return old.complete and mine == theirs
 
 
-def sweep_failures(sweep_dir):
-    """(path, error) of every log below ``sweep_dir`` that is not complete."""
-    from .log import find_logs, read_log
+def sweep_failures(paths):
+    """(path, error) of every log of ``paths`` that is not complete."""
+    from .log import read_log
 
     failures = []
-    for path in find_logs(sweep_dir):
+    for path in paths:
         try:
             entry = read_log(path, data=False)
         except MsevError as exc:
@@ -345,9 +334,9 @@ def _print_failures(sweep_dir):
 
     try:
         logs = find_logs(sweep_dir)
-        failures = sweep_failures(sweep_dir)
     except MsevError:
         return 0, 0
+    failures = sweep_failures(logs)
     if failures:
         print(f"msev: {len(failures)} job(s) of the sweep failed:", file=sys.stderr)
         for path, error in failures:
@@ -538,7 +527,7 @@ def cmd_rerun(args):
     paths = find_logs(opts.path)
     if len(paths) != 1:
         return _fail(f"{opts.path}: expected one log, found {len(paths)}")
-    old = read_log(paths[0])
+    old = read_log(paths[0], data=False)
     if old.attrs.get("msev_version") != __version__:
         print(
             f"msev: warning: the log was written by msev {old.attrs.get('msev_version')}, "

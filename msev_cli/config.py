@@ -33,6 +33,13 @@ KEYS = {
 }  # fmt: skip
 
 
+def is_hydra_key(key: str) -> bool:
+    """Whether an override key (``+``/``~`` prefixes allowed) sets Hydra's own configuration
+    (``hydra.launcher.n_jobs``, ``hydra/launcher``), not msev's."""
+    key = key.lstrip("+~")
+    return key == "hydra" or key.startswith(("hydra.", "hydra/"))
+
+
 def check_keys(cfg: Mapping) -> None:
     """Raise ConfigError for a key that no part of msev reads (a typo, or a stray ``+key=``)."""
     for section, allowed in KEYS.items():

@@ -98,6 +98,20 @@ def write_log(path, *, config_yaml, status, datasets, attrs=None, group_attrs=No
     return path
 
 
+def write_failed_log(path, config, error, *, overrides=(), datasets=None):
+    """Write the log of a job that failed before it had results: ``status="failed"``, the
+    ``error``, the job's ``overrides`` and its configuration (a dict), plus any ``datasets``
+    (for example the traceback)."""
+    return write_log(
+        path,
+        config_yaml=config_to_yaml(config),
+        status="failed",
+        datasets=datasets or {},
+        attrs={"overrides": list(overrides)},
+        error=error,
+    )
+
+
 def _plain(value):
     if isinstance(value, bytes):
         return value.decode()

@@ -372,27 +372,19 @@ def execute(config, out_dir, progress=False, overrides=()):
     that nothing is lost and a sweep can go on.
     """
     path = Path(out_dir) / runlog.LOG_NAME
-    config_yaml = runlog.config_to_yaml(config)
     try:
         result = run(config, progress=progress)
     except Exception as exc:  # noqa: BLE001 - every failure is recorded, none is fatal
         error = f"{type(exc).__name__}: {exc}"
-        tb = traceback.format_exc()
-        runlog.write_log(
-            path,
-            config_yaml=config_yaml,
-            status="failed",
-            datasets={"traceback": tb},
-            attrs={"overrides": list(overrides)},
-            error=error,
-        )
+        datasets = {"traceback": traceback.format_exc()}
+        runlog.write_failed_log(path, config, error, overrides=overrides, datasets=datasets)
         return path, "failed", error
     data, gattrs = log_contents(result)
     failed = [c for c in result.cases if c.status != "complete"]
     error = "; ".join(f"{c.name}: step {c.failed_step}: {c.reason}" for c in failed) or None
     runlog.write_log(
         path,
-        config_yaml=config_yaml,
+        config_yaml=runlog.config_to_yaml(config),
         status=result.status,
         datasets=data,
         group_attrs=gattrs,

@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from ..config import is_hydra_key
 from .figures import new_figure
 from .tables import METRICS, case_metric_values, config_get
 
@@ -55,10 +56,9 @@ def parse_overrides(overrides) -> dict:
         key, sep, value = str(item).partition("=")
         if not sep:
             continue
-        key = key.lstrip("+~")
-        if key == "hydra" or key.startswith(("hydra.", "hydra/")):
+        if is_hydra_key(key):
             continue
-        out[key] = value
+        out[key.lstrip("+~")] = value
     return out
 
 
