@@ -13,6 +13,10 @@ METRICS = {
     "time_constant_agreement": "median |ln(tau_ARMAX / tau_lin)| after the burn-in (aircraft)",
 }
 
+#: the metrics :func:`case_metrics` computes (``time_constant_agreement`` comes from
+#: :func:`time_constant_agreement`, for the aircraft)
+CASE_METRICS = ("rms_tracking_error", "max_tracking_error", "rms_correction", "saturation_fraction")
+
 #: fraction of the run left out of the time-constant agreement (the estimator's transient)
 BURN_IN = 0.1
 
@@ -43,7 +47,7 @@ def case_metrics(tracking_error, du, saturated=None):
     e, du_ok = e[ok], du[ok & np.isfinite(du)]
     sat = np.zeros(ok.sum()) if saturated is None else np.asarray(saturated, dtype=float)[ok]
     if e.size == 0:
-        return dict.fromkeys(list(METRICS)[:4], float("nan"))
+        return dict.fromkeys(CASE_METRICS, float("nan"))
     return {
         "rms_tracking_error": float(np.sqrt(np.mean(e**2))),
         "max_tracking_error": float(np.max(np.abs(e))),

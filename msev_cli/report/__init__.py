@@ -18,6 +18,7 @@ from pathlib import Path
 
 from ..errors import LogError, MsevError
 from ..log import find_logs, read_log
+from ..metrics import BURN_IN
 
 # pandas, matplotlib and scipy are imported when a report is written, not on import, so that a bad
 # PATH is reported at once.
@@ -213,24 +214,26 @@ def report(path, out=None, formats=("png",), stream=None) -> int:
         raise MsevError(f"{out_dir}: cannot write the report here ({exc.strerror})") from None
     _clean(out_dir)
     logs = [r.log for r in runs if r.log is not None]
-    label_of = {id(r.log): r.label for r in runs if r.log is not None}
+    label_of = {r.log.path: r.label for r in runs if r.log is not None}
+    per_run = {r.label: case_table(r.log) for r in runs if r.log is not None and r.log.cases}
 
     tables = _Tables(out_dir)
-    cases = cases_table(runs)
+    cases = cases_table(runs, per_run)
     tables.add(
         "cases",
         "Per run and case: tracking error, correction, saturation, final estimates",
         cases,
         notes=["saturation_pct: percent of samples with the input at a bound. "
-               "time_constant_agreement: median of |ln(τ_ARMAX/τ_lin)| after the first 10 % of "
-               "the run (0: identical; 0.69: a factor of two)."],
+               "time_constant_agreement: median of |ln(τ_ARMAX/τ_lin)| after the first "
+               f"{BURN_IN * 100:g} % of the run (0: identical; 0.69: a factor of two)."],
     )  # fmt: skip
 
     jobs = None
     if len(runs) > 1:
         jobs = jobs_table(runs)
         tables.add("jobs", "Sweep: one row per job, its overrides as columns", jobs)
-        for p in pivots(jobs):
+        pivot_tables = pivots(jobs)
+        for p in pivot_tables:
             stem = f"pivot_{p.metric}_{p.case}{p.suffix}"
             group = ", ".join(f"{k} = {v}" for k, v in p.group.items())
             title = f"{p.metric} of the {p.case} case over N × n" + (f" ({group})" if group else "")
@@ -256,15 +259,15 @@ def report(path, out=None, formats=("png",), stream=None) -> int:
         try:
             fig = spec.draw(log)
         except Exception as exc:  # noqa: BLE001 - one bad log must not stop the report
-            skipped.append(f"{tag} could not be drawn from {label_of[id(log)]}: {exc}")
+            skipped.append(f"{tag} could not be drawn from {label_of[log.path]}: {exc}")
             continue
         # the title as drawn (fig14's names the model order); _save clears the figure
         title = fig.get_suptitle().replace("\n", " ") or spec.caption
         files = _save(fig, out_dir, spec.name, formats)
-        figures.append(FigureEntry(spec.name, title, files, label_of[id(log)], spec.case))
+        figures.append(FigureEntry(spec.name, title, files, label_of[log.path], spec.case))
 
     if jobs is not None:
-        for name, title, fig in sweep_figures(jobs, _units(logs)):
+        for name, title, fig in sweep_figures(jobs, _units(logs), pivot_tables):
             files = _save(fig, out_dir, name, formats)
             figures.append(FigureEntry(name, title, files, "all jobs", None, "sweep"))
 
@@ -284,9 +287,9 @@ def report(path, out=None, formats=("png",), stream=None) -> int:
             print(f"== {run.path}  [status: {run.status}]", file=stream)
             if run.error:
                 print(f"   error: {run.error}", file=stream)
-            if run.log.cases:
-                table = case_table(run.log)
-                print(table.to_string(float_format=lambda v: f"{v:.4g}"), file=stream)
+            if run.label in per_run:
+                text = per_run[run.label].to_string(float_format=lambda v: f"{v:.4g}")
+                print(text, file=stream)
     for line in skipped:
         print(line, file=stream)
     print(f"report: {index} ({len(figures)} figures, {len(tables.entries)} tables)", file=stream)

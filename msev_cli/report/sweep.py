@@ -297,7 +297,8 @@ def summary_table(jobs):
     """
     if not repeats(jobs):
         return None
-    keys = [k for k in factor_columns_of(jobs) if k != SEED and k in varying_factors(jobs)]
+    varying = varying_factors(jobs)
+    keys = [k for k in factor_columns_of(jobs) if k != SEED and k in varying]
     keys = keys or [k for k in (HORIZON, ORDER) if k in jobs]
     numeric = aggregate(jobs, keys)
     display = numeric[["runs", "seeds"]].copy()
@@ -425,7 +426,7 @@ def metric_label(metric, units) -> str:
     return f"{label} [{unit}]"
 
 
-def sweep_figures(jobs, units=None):
+def sweep_figures(jobs, units=None, table=None):
     """Each metric against N (one line per n) and against n (one line per N), one panel per case,
     and a heat map over N × n, wherever the sweep spans them.
 
@@ -435,6 +436,8 @@ def sweep_figures(jobs, units=None):
         From :func:`jobs_table`.
     units : dict, optional
         ``{"output": "m", "input": "rad"}``, the units of the tracking error and the correction.
+    table : list of Pivot, optional
+        :func:`pivots` of ``jobs``, when the caller has them already.
 
     Returns
     -------
@@ -445,7 +448,7 @@ def sweep_figures(jobs, units=None):
         drawn as vertical bars.
     """
     units = {"output": "m", "input": "rad", **(units or {})}
-    table = pivots(jobs)
+    table = pivots(jobs) if table is None else table
     out = []
     by_metric = {}
     for p in table:

@@ -181,12 +181,14 @@ def case_table(log):
     return table.drop(columns=empty)
 
 
-def cases_table(runs):
+def cases_table(runs, per_run=None):
     """Every case of every readable run, one row each: the run's label and :func:`case_table`.
 
     Parameters
     ----------
     runs : list of Run
+    per_run : dict, optional
+        Run label -> its :func:`case_table`, when the caller has them already.
 
     Returns
     -------
@@ -197,7 +199,8 @@ def cases_table(runs):
     for run in runs:
         if run.log is None or not run.log.cases:
             continue
-        table = case_table(run.log).reset_index()
+        table = per_run[run.label] if per_run else case_table(run.log)
+        table = table.reset_index()
         table.insert(0, "run", run.label)
         frames.append(table)
     if not frames:
