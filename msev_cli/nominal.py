@@ -57,7 +57,7 @@ import numba
 import numpy as np
 
 from . import trajectory as _trajectory
-from .cache import atomic_savez, code_fingerprint, content_key, drop_stale_kernels
+from .cache import atomic_savez, code_fingerprint, content_key, drop_stale_kernels, load_npz
 from .config import as_int
 from .errors import ConfigError, SimulationFailure
 from .plant import integrate as _integrate
@@ -79,7 +79,6 @@ __all__ = [
     "infeasible_runs",
     "load_or_compute_nominal",
     "predict",
-    "search_chunk",
     "secant_search",
     "validate",
     "validate_horizon",
@@ -90,9 +89,6 @@ CACHE_FORMAT = 1
 
 #: The optimisers: bounded scalar methods (Brent; a bounded secant) and the paper's Nelder–Mead.
 METHODS = ("bounded", "secant", "nelder-mead")
-
-#: The chunked methods and their code in :func:`search_chunk`.
-_COMPILED = {"bounded": 0, "secant": 1}
 
 #: Cost of a candidate whose prediction leaves the plant's domain (m²).
 PENALTY = 1.0e12
@@ -361,8 +357,7 @@ def bounded_search(
 
 @numba.njit(cache=True)
 def secant_search(
-    guess, slope, lo, hi, window, xatol, maxfun, snap, x0, horizon, T, n_sub, t0, params, table,
-    mode,
+    guess, slope, lo, hi, xatol, maxfun, snap, x0, horizon, T, n_sub, t0, params, table, mode
 ):  # fmt: skip
     """Eq. (31) at one sample by a bounded secant iteration on the signed deflection (compiled).
 
@@ -378,8 +373,8 @@ def secant_search(
     -------
     de, f : float
         The elevator (rad) and its cost e² (m²).
-    nfev, npen : int
-        Evaluations, and those that left the domain.
+    nfev : int
+        Evaluations. None left the domain: the iteration gives up at the first that does.
     slope : float
         The last secant slope (m/rad), the next sample's first slope.
     converged : bool
@@ -421,58 +416,10 @@ def secant_search(
         s = s_new
         a, ea = b, eb
     if not converged:
-        return best, ebest * ebest, n, 0, np.nan, False
+        return best, ebest * ebest, n, np.nan, False
     de, f, n3 = _snap(best, ebest * ebest, lo, hi, snap, x0, horizon, T, n_sub, t0, params, table,
                       mode)  # fmt: skip
-    return de, f, n + n3, 0, s, True
-
-
-def search_chunk(
-    method, xs, us, evals, limited, k0, k1, guess, slope, lo, hi, window, xatol, maxfun, snap,
-    horizon, T, n_pred, n_sub, params, table, mode,
-):  # fmt: skip
-    """Samples ``k0 … k1−1`` of eq. (31), each warm-started from the previous solution.
-
-    ``method`` 0 is :func:`bounded_search`, 1 is :func:`secant_search` (with ``bounded_search`` as
-    its fallback). The state advances with the plant's own ``n_sub`` substeps; the predictions use
-    ``n_pred``. The predictions and the state's advance are compiled; the search itself is SciPy's
-    (``bounded``) or a compiled kernel (``secant``).
-
-    Returns
-    -------
-    fail_k, code : int
-        ``(-1, 0)``, or the sample whose step left the domain and the :func:`domain_error` code.
-    guess, slope : float
-        The last solution and secant slope, the next chunk's starting point.
-    """
-    wind = np.zeros(3)
-    for k in range(k0, k1):
-        if method == 0:
-            de, _, n, npen = bounded_search(
-                guess, lo, hi, window, xatol, maxfun, snap, xs[k], horizon, T, n_pred, k * T,
-                params, table, mode,
-            )  # fmt: skip
-        else:
-            de, _, n, npen, slope, converged = secant_search(
-                guess, slope, lo, hi, window, xatol, maxfun, snap, xs[k], horizon, T, n_pred,
-                k * T, params, table, mode,
-            )  # fmt: skip
-            if not converged:
-                de, _, n2, npen = bounded_search(
-                    guess, lo, hi, window, xatol, maxfun, snap, xs[k], horizon, T, n_pred,
-                    k * T, params, table, mode,
-                )  # fmt: skip
-                n += n2
-        evals[k] = n
-        limited[k] = npen > 0
-        us[k, _st.DE] = de
-        xn = _integrate.step(xs[k], us[k], T, n_sub, k * T, wind, params)
-        code = _integrate.domain_error(xn, params)
-        if code != 0:
-            return k, code, de, slope
-        xs[k + 1, :] = xn
-        guess = de
-    return -1, 0, guess, slope
+    return de, f, n + n3, s, True
 
 
 # --------------------------------------------------------------------------------------------------
@@ -746,13 +693,42 @@ def compute_nominal(
 
 def _plant_substeps(aircraft, T):
     """RK4 substeps per period of the plant itself at sampling period ``T``."""
-    if hasattr(aircraft, "n_substeps"):
-        return int(aircraft.n_substeps(T))
-    return int(aircraft.n_sub)
+    return int(aircraft.n_substeps(T))
 
 
-#: Samples per compiled chunk between two progress-bar updates.
-CHUNK = 20
+def _sample_search(cfg, horizon, T, n_pred, params, table, mode):
+    """The search of one sample of eq. (31) for ``cfg["method"]``.
+
+    Returns ``search(x, t, guess, slope) -> (de, nfev, npen, slope)``: from the nominal state ``x``
+    at time ``t``, warm-started at ``guess`` (and, for ``secant``, the previous ``slope``), the
+    elevator, the cost evaluations, those that left the plant's domain, and the next slope.
+    ``secant`` falls back to ``bounded`` where it gives up.
+    """
+    lo, hi = cfg["bounds"]
+    xatol, maxiter, snap = cfg["xatol"], cfg["maxiter"], cfg["snap"]
+
+    def bounded(x, t, guess, slope):
+        de, _, n, npen = bounded_search(
+            guess, lo, hi, cfg["window"], xatol, maxiter, snap, x, horizon, T, n_pred, t, params,
+            table, mode,
+        )  # fmt: skip
+        return de, n, npen, slope
+
+    def secant(x, t, guess, slope):
+        de, _, n, slope, converged = secant_search(
+            guess, slope, lo, hi, xatol, maxiter, snap, x, horizon, T, n_pred, t, params, table,
+            mode,
+        )  # fmt: skip
+        if converged:
+            return de, n, 0, slope
+        de, n2, npen, _ = bounded(x, t, guess, slope)
+        return de, n + n2, npen, slope
+
+    def nelder_mead(x, t, guess, slope):
+        de, _, n, npen = _nelder_mead(cfg, x, t, guess, horizon, T, n_pred, params, table, mode)
+        return de, n, npen, slope
+
+    return {"bounded": bounded, "secant": secant, "nelder-mead": nelder_mead}[cfg["method"]]
 
 
 def _compute(aircraft, trajectory, T, samples, horizon, cfg, progress):
@@ -774,30 +750,21 @@ def _compute(aircraft, trajectory, T, samples, horizon, cfg, progress):
     slope = np.nan  # secant: estimated by a finite difference at the first sample
     code0 = int(_integrate.domain_error(x0, params))
     fail_k, code = (0, code0) if code0 else (-1, 0)
+    search = _sample_search(cfg, N, T, n_pred, params, table, mode)
+    wind = np.zeros(3)
     with _progress_bar(K, progress, f"nominal N={N}") as bar:
-        k = 0
-        while k < K and fail_k < 0:
-            if cfg["method"] in _COMPILED:
-                k1 = min(K, k + CHUNK)
-                fail_k, code, guess, slope = search_chunk(
-                    _COMPILED[cfg["method"]], xs, us, evals, limited, k, k1, guess, slope, lo, hi,
-                    cfg["window"], cfg["xatol"], cfg["maxiter"], cfg["snap"], N, T, n_pred, n_sub,
-                    params, table, mode,
-                )  # fmt: skip
-            else:
-                k1 = k + 1
-                de, _, evals[k], npen = _nelder_mead(
-                    cfg, xs[k], k * T, guess, N, T, n_pred, params, table, mode
-                )
-                limited[k] = npen > 0
-                us[k, _st.DE] = de
-                x_next = _integrate.step(xs[k], us[k], T, n_sub, k * T, np.zeros(3), params)
-                code = int(_integrate.domain_error(x_next, params))
-                if code == 0:
-                    xs[k + 1] = x_next
-                fail_k, guess = (k if code else -1), de
-            bar.update((fail_k if fail_k >= 0 else k1) - k)
-            k = k1
+        for k in range(K if fail_k < 0 else 0):
+            de, evals[k], npen, slope = search(xs[k], k * T, guess, slope)
+            limited[k] = npen > 0
+            us[k, _st.DE] = de
+            x_next = _integrate.step(xs[k], us[k], T, n_sub, k * T, wind, params)
+            code = int(_integrate.domain_error(x_next, params))
+            if code:
+                fail_k = k
+                break
+            xs[k + 1] = x_next
+            guess = de
+            bar.update()
     status, failure, failure_step, msgs = "ok", None, None, []
     if fail_k >= 0:
         reason = _integrate.DOMAIN_REASONS.get(int(code), f"domain error code {int(code)}")
@@ -911,8 +878,6 @@ def cache_path(cache_dir, key):
 def save_result(path, result, key):
     """Write ``result`` to ``path`` atomically: a temporary file in the same directory, then
     :func:`os.replace`. Concurrent writers of the same key each replace the file whole."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     meta = {
         "key": key,
         "format": CACHE_FORMAT,
@@ -939,29 +904,31 @@ def save_result(path, result, key):
 
 def load_result(path, key=None):
     """Read a cached result; ``None`` if it is missing, unreadable or for another key."""
+    data = load_npz(path)
+    if data is None:
+        return None
     try:
-        with np.load(path, allow_pickle=False) as data:
-            meta = json.loads(str(data["meta"]))
-            if meta.get("format") != CACHE_FORMAT or (key is not None and meta.get("key") != key):
-                return None
-            status = meta["status"] if meta["status"] == "failed" else "ok"
-            return NominalResult(
-                x=data["x"].copy(),
-                u=data["u"].copy(),
-                z_desired=data["z_desired"].copy(),
-                deflection=data["deflection"].copy(),
-                evaluations=data["evaluations"].copy(),
-                domain_limited=data["domain_limited"].copy(),
-                horizon=int(meta["horizon"]),
-                method=meta["method"],
-                bounds=tuple(meta["bounds"]),
-                T=float(meta["T"]),
-                status=status,
-                warnings=list(meta["warnings"]),
-                failure=meta["failure"],
-                failure_step=meta["failure_step"],
-            )
-    except (OSError, ValueError, KeyError, TypeError, json.JSONDecodeError):
+        meta = json.loads(str(data["meta"]))
+        if meta.get("format") != CACHE_FORMAT or (key is not None and meta.get("key") != key):
+            return None
+        status = meta["status"] if meta["status"] == "failed" else "ok"
+        return NominalResult(
+            x=data["x"],
+            u=data["u"],
+            z_desired=data["z_desired"],
+            deflection=data["deflection"],
+            evaluations=data["evaluations"],
+            domain_limited=data["domain_limited"],
+            horizon=int(meta["horizon"]),
+            method=meta["method"],
+            bounds=tuple(meta["bounds"]),
+            T=float(meta["T"]),
+            status=status,
+            warnings=list(meta["warnings"]),
+            failure=meta["failure"],
+            failure_step=meta["failure_step"],
+        )
+    except (ValueError, KeyError, TypeError, json.JSONDecodeError):
         return None
 
 
