@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .cache import atomic_savez, content_key, load_npz
+from .cache import atomic_savez, code_fingerprint, content_key, load_npz
 from .estimation import estimate
 from .plant import state as st
 from .plant.time_constants import dominant_time_constant_continuous
@@ -82,7 +82,12 @@ def load_or_compute(aircraft, nominal, nominal_key, T, order, settings, cache_di
     time_constant : ndarray (K,)
     cache_hit : bool
     """
-    payload = {"format": FORMAT, "nominal": nominal_key, "T": T, "order": order, **settings}
+    # the nominal key covers the plant, the trajectory and the nominal search; the code that
+    # identifies the prior is this module and the estimator
+    here = Path(__file__).resolve().parent
+    code = code_fingerprint([here / "prior.py", here / "estimation.py"])
+    payload = {"format": FORMAT, "nominal": nominal_key, "code": code, "T": T, "order": order,
+               **settings}  # fmt: skip
     path = None
     if cache_dir is not None:
         path = Path(cache_dir) / f"prior-{content_key(payload)}.npz"

@@ -107,3 +107,23 @@ def test_an_edited_callee_in_another_file_is_not_loaded_stale(tmp_path):
     fresh = derivatives(cache_dir=tmp_path / "fresh-cache")
     assert not np.allclose(edited, first)
     np.testing.assert_array_equal(edited, fresh)
+
+
+def test_the_prior_cache_is_keyed_on_the_code_that_identifies_it(tmp_path, monkeypatch):
+    from msev_cli import prior
+
+    calls = []
+
+    def identify(aircraft, nominal, T, order, seed, **settings):
+        calls.append(order)
+        return np.arange(3.0 * order)
+
+    monkeypatch.setattr(prior, "identify_prior", identify)
+    monkeypatch.setattr(prior, "linearized_time_constants", lambda a, n, T: np.ones(4))
+    args = (None, None, "nominal-key", 0.5, 2, {"samples": 50, "dither_std": 0.01}, tmp_path)
+    assert prior.load_or_compute(*args)[2] is False
+    theta, tau, hit = prior.load_or_compute(*args)
+    assert hit and calls == [2]
+    np.testing.assert_array_equal(theta, np.arange(6.0))
+    monkeypatch.setattr(prior, "code_fingerprint", lambda files: "edited estimator")
+    assert prior.load_or_compute(*args)[2] is False and calls == [2, 2]

@@ -36,7 +36,8 @@ __all__ = [
 
 
 # The plant classes are imported when first asked for, so that validating a configuration
-# (``validate``, run before every job of a sweep) does not load numba and SciPy.
+# (``validate``, run before every job of a sweep) does not load the aircraft model and SciPy's
+# solvers. numba is still loaded there, by the nominal and trajectory modules' validators.
 _LAZY = {
     "Aircraft": ".aircraft",
     "ForcesMoments": ".aircraft",
