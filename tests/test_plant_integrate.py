@@ -29,17 +29,21 @@ def disturbed_start(plant):
 def test_one_sample_matches_solve_ivp(plant):
     """Default substep: error over one T = 0.5 s sample <= 1e-6 relative (per component,
     relative to max(|x|, 1)) against RK45 at rtol 1e-10 on the same right-hand side."""
-    x0, u, wind = disturbed_start(plant)
+    burning = load("aerosonde", mass_rate=-0.01)  # the start time matters: the mass changes
+    x0, u, wind = disturbed_start(burning)
     T = 0.5
+    steps = []
     for t0 in (0.0, 100.0):
-        rhs = lambda t, x: plant.closed_derivatives(x, u, wind, t)  # noqa: E731
+        rhs = lambda t, x: burning.closed_derivatives(x, u, wind, t)  # noqa: E731
         ref = solve_ivp(rhs, (t0, t0 + T), x0, method="RK45", rtol=1e-10, atol=1e-10).y[:, -1]
-        x1 = integrate.step(x0, u, T, plant.n_sub, t0, wind, plant.params)
+        x1 = integrate.step(x0, u, T, burning.n_sub, t0, wind, burning.params)
         err = np.max(np.abs(x1 - ref) / np.maximum(np.abs(ref), 1.0))
         assert err <= 1e-6
-    # and the error shrinks like h^4: a 5x coarser substep is clearly worse
-    coarse = integrate.step(x0, u, T, max(1, plant.n_sub // 5), 0.0, wind, plant.params)
-    assert np.max(np.abs(coarse - ref) / np.maximum(np.abs(ref), 1.0)) > 1e-6
+        # and the error shrinks like h^4: a 5x coarser substep is clearly worse
+        coarse = integrate.step(x0, u, T, max(1, burning.n_sub // 5), t0, wind, burning.params)
+        assert np.max(np.abs(coarse - ref) / np.maximum(np.abs(ref), 1.0)) > 1e-6
+        steps.append(x1)
+    assert not np.array_equal(steps[0], steps[1])
 
 
 def test_simulation_matches_solve_ivp_over_many_samples():
@@ -95,6 +99,8 @@ def test_saturation_inside_step(plant):
 def test_compiled_step_is_cached_on_disk(plant):
     """A fresh interpreter loads step from the on-disk cache instead of compiling it."""
     assert type(integrate.step._cache).__name__ == "FunctionCache"
+    tr = plant.trim()  # compile (or load) it here first, with the types the subprocess uses
+    integrate.step(tr.x, tr.u, 0.5, plant.n_sub, 0.0, np.zeros(3), plant.params)
     code = (
         "import numpy as np\n"
         "from msev_cli.plant import integrate, load\n"

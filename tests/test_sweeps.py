@@ -43,7 +43,7 @@ def test_joblib_launcher_runs_the_sweep_in_parallel_processes(tmp_path):
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert len(logs_below(tmp_path / "sw")) == 3
-    assert "Joblib" in proc.stderr or "joblib" in proc.stderr.lower()
+    assert "Joblib.Parallel(n_jobs=2," in proc.stdout  # Hydra's launcher line (its log: stdout)
 
 
 def test_submitit_local_launcher_runs_the_same_machinery(tmp_path):
