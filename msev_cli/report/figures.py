@@ -125,9 +125,13 @@ def _unit_text(log, path, default):
     return "-" if units in ("1", "", None) else str(units)
 
 
-def _order(log, theta):
+def _order(log, theta=None):
+    """The model order n: the config's, checked against Θ̂ (3n columns) when it is given; from Θ̂
+    alone when the config has none; None when neither says."""
     n = config_get(log.config, "model.order")
-    return int(n) if isinstance(n, int) and 3 * n == theta.shape[1] else theta.shape[1] // 3
+    if isinstance(n, int) and (theta is None or 3 * n == theta.shape[1]):
+        return int(n)
+    return theta.shape[1] // 3 if theta is not None else None
 
 
 def _samples(n):
@@ -157,8 +161,8 @@ def fig03(log):
     return fig
 
 
-def _nominal_control(log, number, horizon):
-    _check_nominal(log, horizon)
+def _nominal_control(log, number):
+    _check_nominal(log, FIGURES_BY_NUMBER[number].horizon)
     (u,) = _need(log, "nominal/u")
     fig, ax = new_figure(FIGURES_BY_NUMBER[number].caption)
     ax.plot(_samples(u.shape[0]), u[:, 1], drawstyle="steps-post", label=r"$\delta_E^{nom}$")
@@ -167,8 +171,8 @@ def _nominal_control(log, number, horizon):
     return fig
 
 
-def _deflection(log, number, horizon):
-    _check_nominal(log, horizon)
+def _deflection(log, number):
+    _check_nominal(log, FIGURES_BY_NUMBER[number].horizon)
     (d,) = _need(log, "nominal/deflection")
     fig, ax = new_figure(FIGURES_BY_NUMBER[number].caption)
     ax.plot(_samples(d.size), d, label=r"$Z - Z^{nom}$")
@@ -180,31 +184,31 @@ def _deflection(log, number, horizon):
 @_styled
 def fig04(log):
     """Figure 4: the nominal elevator δE for the horizon N = 2."""
-    return _nominal_control(log, 4, 2)
+    return _nominal_control(log, 4)
 
 
 @_styled
 def fig05(log):
     """Figure 5: the nominal elevator δE for the horizon N = 20."""
-    return _nominal_control(log, 5, 20)
+    return _nominal_control(log, 5)
 
 
 @_styled
 def fig06(log):
     """Figure 6: the deflection Z − Z_nom of the nominal flight for N = 2."""
-    return _deflection(log, 6, 2)
+    return _deflection(log, 6)
 
 
 @_styled
 def fig07(log):
     """Figure 7: the deflection Z − Z_nom of the nominal flight for N = 20."""
-    return _deflection(log, 7, 20)
+    return _deflection(log, 7)
 
 
 @_styled
 def fig08(log):
     """Figure 8: the nominal elevator δE for the chosen horizon N = 4."""
-    return _nominal_control(log, 8, 4)
+    return _nominal_control(log, 8)
 
 
 # --------------------------------------------------------------------------------------------
@@ -287,9 +291,7 @@ def fig14(log):
     tau_lin, tau_hat = _need(log, "linearization/time_constant", "cases/adaptive/time_constant")
     tau_lin, tau_hat = _finite_or_nan(tau_lin), _finite_or_nan(tau_hat)
     theta = log.data.get("cases/adaptive/theta")
-    n = config_get(log.config, "model.order")
-    if not isinstance(n, int):
-        n = np.atleast_2d(theta).shape[1] // 3 if theta is not None else None
+    n = _order(log, None if theta is None else np.atleast_2d(theta))
     word = ORDINALS.get(n, f"order-{n}") if n else "estimated"
     caption = FIGURES_BY_NUMBER[14].caption.replace("fourth-order", f"{word}-order")
     fig, ax = new_figure(caption)
@@ -356,6 +358,8 @@ class FigureSpec:
         ``accepts(log) -> bool``: whether a log has what ``draw`` needs.
     case : str or None
         The case it plots, if any.
+    horizon : int or None
+        The prediction horizon N of the nominal control it shows (figures 4–8).
     """
 
     number: int
@@ -365,6 +369,7 @@ class FigureSpec:
     needs: str
     accepts: Callable
     case: str | None = None
+    horizon: int | None = None
 
     @property
     def name(self) -> str:
@@ -373,19 +378,18 @@ class FigureSpec:
     def missing(self, logs) -> str:
         """The line printed when no log of ``logs`` provides the figure."""
         line = f"fig{self.number:02d} needs {self.needs}"
-        horizon = _NOMINAL_FIGURES.get(self.number)
-        if horizon is not None and any(
-            log.config.get("horizon") == horizon and not is_aircraft(log) for log in logs
+        if self.horizon is not None and any(
+            log.config.get("horizon") == self.horizon and not is_aircraft(log) for log in logs
         ):
             line += " (an aircraft run: plant=armax runs have no /nominal)"
         return line
 
 
-_NOMINAL_FIGURES = {4: 2, 5: 20, 6: 2, 7: 20, 8: 4}
-
-
-def _nominal_run(horizon, path):
-    return lambda log: path in log and nominal_horizon(log) == horizon
+def _nominal_figure(number, slug, caption, draw, horizon, path):
+    """The spec row of a figure of the nominal control for the horizon N = ``horizon``, drawn
+    from ``path``: its ``needs`` and ``accepts`` follow from the horizon."""
+    return (number, slug, caption, draw, f"a run with horizon={horizon}",
+            lambda log: path in log and nominal_horizon(log) == horizon, None, horizon)  # fmt: skip
 
 
 def _calm(*paths):
@@ -400,18 +404,20 @@ _NOMINAL = "nominal/x", "nominal/z_desired"
 _SPECS = [
     (3, "nominal_trajectory", "Figure 3. Nominal trajectory", fig03,
      "an aircraft run (a log with /nominal)", lambda log: all(p in log for p in _NOMINAL), None),
-    (4, "nominal_control_n2", "Figure 4. Control signal for prediction horizon, N = 2", fig04,
-     "a run with horizon=2", _nominal_run(2, "nominal/u"), None),
-    (5, "nominal_control_n20", "Figure 5. Control signal for the prediction horizon, N = 20",
-     fig05, "a run with horizon=20", _nominal_run(20, "nominal/u"), None),
-    (6, "deflection_n2",
-     "Figure 6. Deflection from the nominal trajectory for the prediction horizon, N = 2", fig06,
-     "a run with horizon=2", _nominal_run(2, "nominal/deflection"), None),
-    (7, "deflection_n20",
-     "Figure 7. Deflection from the nominal trajectory for the prediction horizon, N = 20", fig07,
-     "a run with horizon=20", _nominal_run(20, "nominal/deflection"), None),
-    (8, "nominal_control_n4", "Figure 8. Nominal control for the prediction horizon, N = 4",
-     fig08, "a run with horizon=4", _nominal_run(4, "nominal/u"), None),
+    _nominal_figure(4, "nominal_control_n2",
+                    "Figure 4. Control signal for prediction horizon, N = 2", fig04, 2, "nominal/u"),
+    _nominal_figure(5, "nominal_control_n20",
+                    "Figure 5. Control signal for the prediction horizon, N = 20", fig05, 20,
+                    "nominal/u"),
+    _nominal_figure(6, "deflection_n2",
+                    "Figure 6. Deflection from the nominal trajectory for the prediction horizon, "
+                    "N = 2", fig06, 2, "nominal/deflection"),
+    _nominal_figure(7, "deflection_n20",
+                    "Figure 7. Deflection from the nominal trajectory for the prediction horizon, "
+                    "N = 20", fig07, 20, "nominal/deflection"),
+    _nominal_figure(8, "nominal_control_n4",
+                    "Figure 8. Nominal control for the prediction horizon, N = 4", fig08, 4,
+                    "nominal/u"),
     (9, "tracking_error_adaptive",
      "Figure 9. Errors in tracking the nominal state trajectory for the adaptive controller",
      fig09, "a run with disturbance=none and the adaptive case",
