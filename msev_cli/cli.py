@@ -275,7 +275,9 @@ def _task(cfg):
         sys.exit(2)
     progress = config["progress"] and sys.stderr.isatty()
     overrides = list(hc.overrides.task)
-    if config.get("resume") and _complete_log_exists(hc.runtime.output_dir, config):
+    # the keys left out of a job's directory name do not change its results either
+    ignore = set(hc.job.config.override_dirname.exclude_keys)
+    if config.get("resume") and _complete_log_exists(hc.runtime.output_dir, config, ignore):
         log.info("msev: skipped %s: a complete log with this config exists", hc.runtime.output_dir)
         return "complete"
     path, status, error = execute(config, hc.runtime.output_dir, progress, overrides)
@@ -288,8 +290,9 @@ def _task(cfg):
     return status
 
 
-def _complete_log_exists(out_dir, config):
-    """True when ``out_dir/log.h5`` is a complete log of the same configuration."""
+def _complete_log_exists(out_dir, config, ignore=("resume",)):
+    """True when ``out_dir/log.h5`` is a complete log of the same configuration, keys in
+    ``ignore`` (``resume``, ``progress``, ``cache_dir``: they do not change results) aside."""
     from pathlib import Path
 
     from .log import LOG_NAME, read_log
@@ -301,8 +304,8 @@ def _complete_log_exists(out_dir, config):
         old = read_log(path, data=False)
     except MsevError:
         return False
-    mine = {k: v for k, v in config.items() if k != "resume"}
-    theirs = {k: v for k, v in old.config.items() if k != "resume"}
+    mine = {k: v for k, v in config.items() if k not in ignore}
+    theirs = {k: v for k, v in old.config.items() if k not in ignore}
     return old.complete and mine == theirs
 
 

@@ -137,6 +137,9 @@ def test_resume_skips_complete_jobs_and_reruns_missing_ones(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr.count("skipped") == 1
     assert logs[0].stat().st_mtime_ns == mtimes[0] and logs[1].exists()
+    # keys that do not change results (nor the job's directory) do not stop a resume
+    again = run_cli(*args, "resume=true", "progress=true", "cache_dir=elsewhere", cwd=tmp_path)
+    assert again.returncode == 0 and again.stderr.count("skipped") == 2, again.stderr
 
 
 def test_same_sweep_twice_is_bitwise_identical_and_rerun_repeats_a_job(tmp_path):
