@@ -25,7 +25,7 @@ import numpy as np
 
 def _push(history, value):
     """Shift a history [v(k-1), ..., v(k-n)] by one step and put ``value`` first."""
-    history[1:] = history[:-1].copy()
+    history[1:] = history[:-1]  # numpy buffers overlapping slices
     history[0] = value
 
 
