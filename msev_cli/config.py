@@ -3,14 +3,18 @@
 :func:`validate` takes the composed configuration as a plain mapping (no Hydra objects) and returns a
 normalised copy in which every value has its documented type and shape. It raises
 :class:`~msev_cli.errors.ConfigError` naming the key, the value and the rule at the first violation,
-before any simulation work starts. Plant, trajectory, nominal and disturbance sections are checked by
-the ``validate`` function of the module that owns them.
+before any simulation work starts. The plant and disturbance sections are checked by the
+``validate`` function of the module that owns them; the trajectory and nominal sections here
+(:func:`validate_trajectory`, :func:`validate_nominal`, re-exported as ``trajectory.validate`` and
+``nominal.validate``), because their modules hold compiled kernels and checking a configuration
+should not load numba.
 """
 
 from __future__ import annotations
 
 import copy
 import math
+import numbers
 from collections.abc import Mapping, Sequence
 
 from .errors import ConfigError
@@ -59,8 +63,22 @@ def _is_number(value) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
+def as_finite(key, value, rule="must be a finite number"):
+    """Return ``value``, any finite real number (numpy scalars included), as a float; else raise
+    ConfigError naming ``key`` with ``rule``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ConfigError(key, value, rule)
+    value = float(value)
+    if not math.isfinite(value):
+        raise ConfigError(key, value, rule)
+    return value
+
+
 def as_int(key, value, minimum=None):
-    """Return ``value`` as an int, or raise ConfigError naming ``key``."""
+    """Return ``value`` (an int, a numpy integer or an integral float) as an int, or raise
+    ConfigError naming ``key``."""
+    if isinstance(value, numbers.Integral) and not isinstance(value, bool):
+        value = int(value)
     if isinstance(value, bool) or not (
         isinstance(value, int) or (isinstance(value, float) and value.is_integer())
     ):
@@ -171,7 +189,7 @@ def validate(cfg: Mapping) -> dict:
     if len(set(cases)) != len(cases):
         raise ConfigError("cases", list(cases), "must not repeat a case")
     out["cases"] = list(cases)
-    out["horizon"] = as_int("horizon", cfg.get("horizon"), minimum=1)
+    out["horizon"] = validate_horizon(cfg.get("horizon"))
     out["progress"] = as_bool("progress", cfg.get("progress", False))
     out["resume"] = as_bool("resume", cfg.get("resume", False))
 
@@ -218,10 +236,10 @@ def validate(cfg: Mapping) -> dict:
         samples = traj.get("samples") if kind == "aircraft" else None
     out["samples"] = as_int("samples", samples, minimum=1)
     if kind == "aircraft":
-        from . import disturbances, nominal, trajectory
+        from . import disturbances
 
-        trajectory.validate(_section(cfg, "trajectory"))
-        nominal.validate(_section(cfg, "nominal"))
+        validate_trajectory(_section(cfg, "trajectory"))
+        validate_nominal(_section(cfg, "nominal"))
         disturbances.validate(_section(cfg, "disturbance"))
         mismatch = dict(_section(cfg, "mismatch"))
         mismatch["mass_scale"] = as_float(
@@ -239,3 +257,160 @@ def validate(cfg: Mapping) -> dict:
         )
         out["prior"] = prior
     return out
+
+
+# --------------------------------------------------------------------------------------------
+# the nominal and trajectory sections: their modules hold compiled kernels, so their rules live
+# here, and checking a configuration loads no numba
+
+#: The optimisers: bounded scalar methods (Brent; a bounded secant) and the paper's Nelder–Mead.
+NOMINAL_METHODS = ("bounded", "secant", "nelder-mead")
+
+#: Defaults of the ``nominal`` section, see ``conf/nominal/default.yaml``.
+NOMINAL_DEFAULTS = {
+    "method": "bounded",
+    "bounds": [-0.25, 0.25],
+    "xatol": 1.0e-5,
+    "fatol": 1.0e-6,
+    "maxiter": 200,
+    "window": 0.01,
+    "simplex_step": 0.01,
+    "snap": 1.0e-3,
+    "n_sub": 20,
+    "infeasible_run": 20,
+    "on_infeasible": "warn",
+}
+
+#: The two ways of evaluating Z_nom: at the aircraft's X, or at the time t.
+TRAJECTORY_ALONG = ("x", "time")
+
+
+def validate_horizon(horizon):
+    """Check the prediction horizon N (top-level key ``horizon``) and return it as an int."""
+    return as_int("horizon", horizon, 1)
+
+
+def validate_nominal(section):
+    """Check a ``nominal`` configuration section and return it normalised, defaults filled in.
+
+    Parameters
+    ----------
+    section : Mapping or None
+        Keys of :data:`NOMINAL_DEFAULTS`; missing keys take the default.
+
+    Returns
+    -------
+    dict
+        Every key of :data:`NOMINAL_DEFAULTS`, with ``bounds`` a list of two floats.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown key or a value that breaks its rule, e.g.
+        ``ConfigError("nominal.bounds", [0.2, -0.2], "lower bound must be below upper bound")``.
+    """
+    section = {} if section is None else section
+    if not isinstance(section, Mapping):
+        raise ConfigError("nominal", section, "must be a mapping")
+    for key in section:
+        if key not in NOMINAL_DEFAULTS:
+            raise ConfigError(f"nominal.{key}", section[key], "unknown key")
+    cfg = {**NOMINAL_DEFAULTS, **dict(section)}
+    if cfg["method"] not in NOMINAL_METHODS:
+        raise ConfigError(
+            "nominal.method", cfg["method"], f"must be one of {list(NOMINAL_METHODS)}"
+        )
+    bounds = cfg["bounds"]
+    rule = "must be [lower, upper] in rad, two finite numbers"
+    if isinstance(bounds, (str, bytes, Mapping)) or not hasattr(bounds, "__len__"):
+        raise ConfigError("nominal.bounds", bounds, rule)
+    if len(bounds) != 2:
+        raise ConfigError("nominal.bounds", bounds, rule)
+    lo, hi = (as_finite("nominal.bounds", b, rule) for b in bounds)
+    if not lo < hi:
+        raise ConfigError("nominal.bounds", list(bounds), "lower bound must be below upper bound")
+    positive = ("xatol", "fatol", "window", "simplex_step", "snap")
+    out = {"method": cfg["method"], "bounds": [lo, hi]}
+    for key in positive:
+        out[key] = as_finite(f"nominal.{key}", cfg[key], "must be a finite number > 0")
+        if out[key] <= 0.0:
+            raise ConfigError(f"nominal.{key}", cfg[key], "must be a finite number > 0")
+    out["maxiter"] = as_int("nominal.maxiter", cfg["maxiter"], 1)
+    out["n_sub"] = None if cfg["n_sub"] is None else as_int("nominal.n_sub", cfg["n_sub"], 1)
+    out["infeasible_run"] = as_int("nominal.infeasible_run", cfg["infeasible_run"], 1)
+    if cfg["on_infeasible"] not in ("warn", "error"):
+        raise ConfigError(
+            "nominal.on_infeasible", cfg["on_infeasible"], "must be 'warn' or 'error'"
+        )
+    out["on_infeasible"] = cfg["on_infeasible"]
+    return out
+
+
+def validate_trajectory(section):
+    """Check a ``trajectory`` configuration section and return it as a plain, normalised dict.
+
+    Parameters
+    ----------
+    section : Mapping
+        The ``trajectory`` group: ``name``, ``kind``, ``waypoints``, ``airspeed``, ``altitude0``,
+        ``samples`` and optionally ``along`` (default ``"x"``).
+
+    Returns
+    -------
+    dict
+        The section with floats for numbers, ``waypoints`` as a list of ``[X, h]`` float pairs and
+        ``along`` filled in. Keys are exactly those listed above.
+
+    Raises
+    ------
+    ConfigError
+        When a key is missing, unknown or breaks its rule.
+    """
+    if not isinstance(section, Mapping):
+        raise ConfigError("trajectory", section, "must be a mapping")
+    known = {"name", "kind", "along", "waypoints", "airspeed", "altitude0", "samples"}
+    for key in section:
+        if key not in known:
+            raise ConfigError(f"trajectory.{key}", section[key], "unknown key")
+    for key in ("name", "kind", "waypoints", "airspeed", "altitude0", "samples"):
+        if key not in section:
+            raise ConfigError(f"trajectory.{key}", None, "is required")
+    name = section["name"]
+    if not isinstance(name, str) or not name:
+        raise ConfigError("trajectory.name", name, "must be a non-empty string")
+    if section["kind"] != "waypoints":
+        raise ConfigError("trajectory.kind", section["kind"], "must be 'waypoints'")
+    along = section.get("along", "x")
+    if along not in TRAJECTORY_ALONG:
+        raise ConfigError("trajectory.along", along, f"must be one of {list(TRAJECTORY_ALONG)}")
+    points = section["waypoints"]
+    rule = "must be a list of at least two [X (m), altitude (m)] pairs of finite numbers"
+    if isinstance(points, (str, bytes, Mapping)) or not hasattr(points, "__len__"):
+        raise ConfigError("trajectory.waypoints", points, rule)
+    if len(points) < 2:
+        raise ConfigError("trajectory.waypoints", points, rule)
+    pairs = []
+    for point in points:
+        if isinstance(point, (str, bytes, Mapping)) or not hasattr(point, "__len__"):
+            raise ConfigError("trajectory.waypoints", points, rule)
+        if len(point) != 2:
+            raise ConfigError("trajectory.waypoints", points, rule)
+        pairs.append([as_finite("trajectory.waypoints", v, rule) for v in point])
+    xs = [p[0] for p in pairs]
+    if any(b <= a for a, b in zip(xs, xs[1:], strict=False)):
+        raise ConfigError("trajectory.waypoints", points, "X must be strictly increasing")
+    airspeed = as_finite("trajectory.airspeed", section["airspeed"])
+    if airspeed <= 0.0:
+        raise ConfigError("trajectory.airspeed", section["airspeed"], "must be > 0 (m/s)")
+    altitude0 = as_finite("trajectory.altitude0", section["altitude0"])
+    samples = section["samples"]
+    samples = as_int("trajectory.samples", samples, 1)
+    return {
+        "name": name,
+        "kind": "waypoints",
+        "along": along,
+        "waypoints": pairs,
+        "airspeed": airspeed,
+        "altitude0": altitude0,
+        "samples": int(samples),
+    }

@@ -46,7 +46,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import sys
 import warnings
 from collections.abc import Mapping
@@ -58,7 +57,10 @@ import numpy as np
 
 from . import trajectory as _trajectory
 from .cache import atomic_savez, code_fingerprint, content_key, drop_stale_kernels, load_npz
-from .config import as_int
+from .config import NOMINAL_DEFAULTS as DEFAULTS
+from .config import NOMINAL_METHODS as METHODS
+from .config import as_finite, as_int, validate_horizon
+from .config import validate_nominal as validate
 from .errors import ConfigError, SimulationFailure
 from .plant import integrate as _integrate
 from .plant import state as _st
@@ -87,26 +89,8 @@ __all__ = [
 #: Version of the cache file layout and of the algorithm; bump it to invalidate every cached nominal.
 CACHE_FORMAT = 1
 
-#: The optimisers: bounded scalar methods (Brent; a bounded secant) and the paper's Nelder–Mead.
-METHODS = ("bounded", "secant", "nelder-mead")
-
 #: Cost of a candidate whose prediction leaves the plant's domain (m²).
 PENALTY = 1.0e12
-
-#: Defaults of the ``nominal`` section, see ``conf/nominal/default.yaml``.
-DEFAULTS = {
-    "method": "bounded",
-    "bounds": [-0.25, 0.25],
-    "xatol": 1.0e-5,
-    "fatol": 1.0e-6,
-    "maxiter": 200,
-    "window": 0.01,
-    "simplex_step": 0.01,
-    "snap": 1.0e-3,
-    "n_sub": 20,
-    "infeasible_run": 20,
-    "on_infeasible": "warn",
-}
 
 #: Keys of the nominal section that change the computed arrays (and so enter the cache key).
 OPTIMISER_KEYS = (
@@ -122,89 +106,11 @@ OPTIMISER_KEYS = (
 )
 
 
-# --------------------------------------------------------------------------------------------------
-# validation
-
-
-def _number(key, value, rule):
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ConfigError(key, value, rule)
-    value = float(value)
-    if not math.isfinite(value):
-        raise ConfigError(key, value, rule)
-    return value
-
-
-def _integer(key, value, minimum):
-    if isinstance(value, np.integer):
-        value = int(value)
-    return as_int(key, value, minimum=minimum)
-
-
-def validate_horizon(horizon):
-    """Check the prediction horizon N (top-level key ``horizon``) and return it as an int."""
-    return _integer("horizon", horizon, 1)
-
-
-def validate(section):
-    """Check a ``nominal`` configuration section and return it normalised, defaults filled in.
-
-    Parameters
-    ----------
-    section : Mapping or None
-        Keys of :data:`DEFAULTS`; missing keys take the default.
-
-    Returns
-    -------
-    dict
-        Every key of :data:`DEFAULTS`, with ``bounds`` a list of two floats.
-
-    Raises
-    ------
-    ConfigError
-        For an unknown key or a value that breaks its rule, e.g.
-        ``ConfigError("nominal.bounds", [0.2, -0.2], "lower bound must be below upper bound")``.
-    """
-    section = {} if section is None else section
-    if not isinstance(section, Mapping):
-        raise ConfigError("nominal", section, "must be a mapping")
-    for key in section:
-        if key not in DEFAULTS:
-            raise ConfigError(f"nominal.{key}", section[key], "unknown key")
-    cfg = {**DEFAULTS, **dict(section)}
-    if cfg["method"] not in METHODS:
-        raise ConfigError("nominal.method", cfg["method"], f"must be one of {list(METHODS)}")
-    bounds = cfg["bounds"]
-    rule = "must be [lower, upper] in rad, two finite numbers"
-    if isinstance(bounds, (str, bytes, Mapping)) or not hasattr(bounds, "__len__"):
-        raise ConfigError("nominal.bounds", bounds, rule)
-    if len(bounds) != 2:
-        raise ConfigError("nominal.bounds", bounds, rule)
-    lo, hi = (_number("nominal.bounds", b, rule) for b in bounds)
-    if not lo < hi:
-        raise ConfigError("nominal.bounds", list(bounds), "lower bound must be below upper bound")
-    positive = ("xatol", "fatol", "window", "simplex_step", "snap")
-    out = {"method": cfg["method"], "bounds": [lo, hi]}
-    for key in positive:
-        out[key] = _number(f"nominal.{key}", cfg[key], "must be a finite number > 0")
-        if out[key] <= 0.0:
-            raise ConfigError(f"nominal.{key}", cfg[key], "must be a finite number > 0")
-    out["maxiter"] = _integer("nominal.maxiter", cfg["maxiter"], 1)
-    out["n_sub"] = None if cfg["n_sub"] is None else _integer("nominal.n_sub", cfg["n_sub"], 1)
-    out["infeasible_run"] = _integer("nominal.infeasible_run", cfg["infeasible_run"], 1)
-    if cfg["on_infeasible"] not in ("warn", "error"):
-        raise ConfigError(
-            "nominal.on_infeasible", cfg["on_infeasible"], "must be 'warn' or 'error'"
-        )
-    out["on_infeasible"] = cfg["on_infeasible"]
-    return out
-
-
 def _validate_run(T, samples, horizon):
-    T = _number("T", T, "must be a finite number > 0 (s)")
+    T = as_finite("T", T, "must be a finite number > 0 (s)")
     if T <= 0.0:
         raise ConfigError("T", T, "must be a finite number > 0 (s)")
-    return T, _integer("samples", samples, 1), validate_horizon(horizon)
+    return T, as_int("samples", samples, 1), validate_horizon(horizon)
 
 
 # --------------------------------------------------------------------------------------------------

@@ -81,8 +81,8 @@ def test_cli_prints_one_line_and_writes_nothing(tmp_path, override, key):
 
 
 def test_validation_does_not_load_the_simulation_libraries():
-    # The parent of a sweep validates every job; loading SciPy's solvers, HDF5 or the aircraft
-    # there would only delay the workers (~0.5 s).
+    # The parent of a sweep validates every job; loading SciPy's solvers, numba, HDF5 or the
+    # aircraft there would only delay the workers (~0.6 s).
     import subprocess
     import sys
 
@@ -92,7 +92,7 @@ def test_validation_does_not_load_the_simulation_libraries():
         "from msev_cli.config import validate\n"
         "for o in ([], ['disturbance=dryden'], ['plant=armax']):\n"
         "    validate(compose_config(o))\n"
-        "heavy = ['scipy.optimize', 'scipy.linalg', 'scipy.signal', 'h5py', 'matplotlib',\n"
+        "heavy = ['scipy.optimize', 'scipy.linalg', 'scipy.signal', 'h5py', 'matplotlib', 'numba',\n"
         "         'msev_cli.plant.aircraft', 'msev_cli.simulate']\n"
         "print(sorted(m for m in heavy if m in sys.modules))\n"
     )
