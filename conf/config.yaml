@@ -26,6 +26,8 @@ max_error: 1000.0      # |tracking error| beyond this (output units: m) stops a 
 noise:
   var: 50.0            # variance of the white measurement noise e_m on the output
 
+truth: null            # the plant the loop flies. null: the model (`plant`), with `mismatch` on the
+                       # aircraft; or the name of another conf/plant config of the same kind
 mismatch:              # how the true aircraft differs from the model that produced the nominal control
   mass_scale: 1.01     # true mass and inertias = the model's x this factor
   mass_rate: -0.001    # kg/s, the true aircraft's mass rate (fuel burn: -0.6 kg, -5 %, over 600 s)

@@ -68,19 +68,24 @@ STAMP_NAME = "msev-kernels.stamp"
 _checked: set = set()
 
 
-def compiled_sources() -> list[Path]:
-    """The source files of msev's compiled kernels and of the code they inline: the plant package,
-    the trajectory and the nominal control."""
+#: The packages with compiled kernels, each with the packages whose kernels it inlines.
+KERNEL_PACKAGES = {"plant": (), "trajectory": (), "nominal": ("plant", "trajectory")}
+
+
+def compiled_sources(packages=None) -> list[Path]:
+    """The source files of msev's compiled kernels and of the code they inline: the plant, the
+    trajectory and the nominal control packages (or only ``packages``)."""
     root = Path(__file__).resolve().parent
-    return sorted((root / "plant").glob("*.py")) + [root / "trajectory.py", root / "nominal.py"]
+    names = KERNEL_PACKAGES if packages is None else packages
+    return [f for name in names for f in sorted((root / name).glob("*.py"))]
 
 
 def kernel_sources(kernel) -> list[Path]:
     """The :func:`compiled_sources` whose code ``kernel`` can inline: those of its own package and
-    the packages below it (a plant kernel inlines only plant code; a nominal kernel inlines the
+    of the packages it calls (a plant kernel inlines only plant code; a nominal kernel inlines the
     plant and the trajectory too)."""
-    home = Path(kernel.py_func.__code__.co_filename).resolve().parent
-    return [f for f in compiled_sources() if f.parent == home or home in f.parents]
+    home = Path(kernel.py_func.__code__.co_filename).resolve().parent.name
+    return compiled_sources((home, *KERNEL_PACKAGES.get(home, ())))
 
 
 def code_fingerprint(files=None) -> str:

@@ -34,7 +34,7 @@ __all__ = ["check", "measure", "time_constant_agreement", "BURN_IN"]
 def measure(seeds, overrides=(), progress=False):
     """RMS tracking errors per case and seed, and time-constant agreement, as a dict of arrays."""
     from .cli import compose_config
-    from .config import validate
+    from .schema import validate
     from .simulate import run
 
     rms = {}

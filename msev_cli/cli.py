@@ -66,7 +66,7 @@ def _override_axes(args, hydra=False):
     line unless it sweeps), for msev's keys, or with ``hydra=True`` for Hydra's own."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
-    from .config import is_hydra_key
+    from .schema import is_hydra_key
 
     axes = []
     for override in OverridesParser.create().parse_overrides(args):
@@ -226,7 +226,7 @@ def prevalidate(args):
     from hydra.errors import HydraException
     from omegaconf.errors import OmegaConfBaseException
 
-    from .config import validate
+    from .schema import validate
 
     try:
         jobs = _expand_overrides(args)
@@ -253,7 +253,7 @@ def _task(cfg):
     from hydra.types import RunMode
     from omegaconf import OmegaConf
 
-    from .config import validate
+    from .schema import validate
     from .simulate import execute
 
     hc = HydraConfig.get()
@@ -522,8 +522,8 @@ def rerun_parser():
 def cmd_rerun(args):
     from pathlib import Path
 
-    from .config import validate
     from .log import find_logs, read_log
+    from .schema import validate
     from .simulate import execute
 
     opts = rerun_parser().parse_args(args)

@@ -40,8 +40,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .config import as_float
 from .errors import ConfigError, SimulationFailure
+from .validators import as_float
 
 __all__ = [
     "AXES",
@@ -745,13 +745,14 @@ def _settings(section: Mapping | None) -> dict:
     return out
 
 
-def validate(section: Mapping | None) -> None:
+def validate(section: Mapping | None) -> dict:
     """Check a ``disturbance`` section; raise :class:`~msev_cli.errors.ConfigError` naming the key.
 
     ``kind`` must be one of :data:`KINDS`; the other keys must belong to that kind (see
-    :data:`DEFAULTS` and docs/turbulence.md); missing keys take their defaults.
+    :data:`DEFAULTS` and docs/turbulence.md); missing keys take their defaults. Returns the
+    section normalised, defaults filled in.
     """
-    _settings(section)
+    return _settings(section)
 
 
 def make_turbulence(section: Mapping | None, T: float, rng: np.random.Generator):

@@ -98,16 +98,19 @@ def write_log(path, *, config_yaml, status, datasets, attrs=None, group_attrs=No
     return path
 
 
-def write_failed_log(path, config, error, *, overrides=(), datasets=None):
+def write_failed_log(path, config, error, *, overrides=(), datasets=None, plant_kind=None):
     """Write the log of a job that failed before it had results: ``status="failed"``, the
     ``error``, the job's ``overrides`` and its configuration (a dict), plus any ``datasets``
-    (for example the traceback)."""
+    (for example the traceback). ``plant_kind`` defaults to the config's ``plant.kind``."""
+    if plant_kind is None:
+        section = config.get("plant") if isinstance(config, Mapping) else None
+        plant_kind = section.get("kind", "") if isinstance(section, Mapping) else ""
     return write_log(
         path,
         config_yaml=config_to_yaml(config),
         status="failed",
         datasets=datasets or {},
-        attrs={"overrides": list(overrides)},
+        attrs={"overrides": list(overrides), "plant_kind": str(plant_kind or "")},
         error=error,
     )
 
@@ -155,6 +158,16 @@ class RunLog:
     @property
     def complete(self) -> bool:
         return self.status == "complete"
+
+    @property
+    def plant_kind(self) -> str:
+        """The plant kind (``aircraft``, ``armax``, ...): the root attribute ``plant_kind``; for a
+        log written before msev recorded it, the configuration's ``plant.kind``."""
+        kind = self.attrs.get("plant_kind")
+        if kind:
+            return str(kind)
+        section = self.config.get("plant")
+        return str(section.get("kind", "")) if isinstance(section, Mapping) else ""
 
     @property
     def cases(self) -> list[str]:

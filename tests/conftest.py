@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from msev_cli.cli import compose_config
-from msev_cli.config import validate
+from msev_cli.schema import validate
 
 REPO = Path(__file__).resolve().parents[1]
 MSEV = [sys.executable, "-m", "msev_cli"]

@@ -1,53 +1,23 @@
-"""Controllers of the closed loop of Fig. 1, all behind :class:`~msev_cli.controllers.base.Controller`.
+"""Controllers of the closed loop of Fig. 1: a registry of control laws behind one interface.
 
-:func:`make_controller` builds the controller of one case from plain settings:
+Every law implements :class:`~msev_cli.controllers.base.Controller` and declares itself in a
+:class:`~msev_cli.controllers.base.Law` record (:mod:`msev_cli.controllers.registry`):
 
-- ``adaptive``: MSEV law (3) on the ARMAX model identified online by eq. (12);
-- ``fixed``: the same law on a prior model, held constant;
-- ``open_loop``: no correction; the estimator still runs, so the log shows what it identifies.
+- :mod:`~msev_cli.controllers.msev`: the MSEV law (3b), cases ``adaptive``, ``fixed`` and
+  ``open_loop``, on :mod:`~msev_cli.controllers.self_tuning`, the estimator and predictor that
+  every model-based law shares.
 """
 
-from .adaptive import MSEVController
-from .base import Controller
-from .msev import msev_gain
+from .base import Case, Controller, Dataset, Law
+from .registry import case, case_names, make_controller, validate
 
-__all__ = ["Controller", "MSEVController", "make_controller", "msev_gain", "CASE_MODES"]
-
-#: case name -> (adapt, feedback)
-CASE_MODES = {"adaptive": (True, True), "fixed": (False, True), "open_loop": (True, False)}
-
-
-def make_controller(case, model, controller, theta_prior=None):
-    """Build the controller of ``case`` from the validated ``model`` and ``controller`` sections.
-
-    Parameters
-    ----------
-    case : {"adaptive", "fixed", "open_loop"}
-    model : Mapping
-        ``order``, ``p0``, ``forgetting``, ``residual``, ``theta0`` and optional safeguards.
-    controller : Mapping
-        ``W``, ``S`` (expanded to length n), ``U`` and optional ``denominator_min``,
-        ``project_d``.
-    theta_prior : array_like, optional
-        The prior model [a, b, d] that ``fixed`` holds and the others start from. Defaults to
-        ``model.theta0`` (zeros when that is unset).
-    """
-    adapt, feedback = CASE_MODES[case]
-    theta0 = theta_prior if theta_prior is not None else model.get("theta0")
-    return MSEVController(
-        case,
-        model["order"],
-        controller["W"],
-        controller["S"],
-        controller["U"],
-        theta0=theta0,
-        adapt=adapt,
-        feedback=feedback,
-        project_d=controller.get("project_d", True),
-        denominator_min=controller.get("denominator_min"),
-        p0=model["p0"],
-        forgetting=model["forgetting"],
-        residual=model["residual"],
-        max_trace=model.get("max_trace"),
-        reset_trace=model.get("reset_trace"),
-    )
+__all__ = [
+    "Case",
+    "Controller",
+    "Dataset",
+    "Law",
+    "case",
+    "case_names",
+    "make_controller",
+    "validate",
+]

@@ -1,20 +1,110 @@
-"""The interface every controller of the closed loop (Fig. 1) implements.
+"""What every controller of the closed loop (Fig. 1) implements, and how it declares itself.
 
 The loop calls, at each step k:
 
 1. ``du = controller.control(y)`` with the measured output deviation y(k); the controller updates
    its internal model and returns the correction Δu(k) it asks for;
-2. ``controller.commit(u)`` with the deviation u(k) actually applied (after bounds, saturation and
-   excitation), which the controller uses for its regressors and predictors.
+2. ``controller.commit(u)`` with the deviation u(k) actually applied (after the bound
+   ``controller.du_max``, saturation and excitation), which the controller uses for its regressors
+   and predictors;
+3. ``controller.diagnostics()``: the values of its per-step :class:`Dataset` rows at step k.
 
-``controller.diagnostics()`` returns the per-step quantities that the log stores for the case
-(``theta``, ``gain``, ``xhat``, ``eps``), and ``controller.events()`` the counters of safeguards.
-An adaptive LQG or GMV controller plugs in by implementing these four methods.
+After the last step, ``controller.finish(arrays, T)`` returns the datasets derived from the whole
+case (for example the time constant of the estimated model), and ``controller.events()`` the
+counts of its safeguards.
+
+A control law declares itself once, in its module: its :class:`Controller` subclass lists the
+datasets it logs per case (``datasets``, with shapes and units), and a :class:`Law` record names
+its configuration keys, how they are validated, and the cases it provides, each saying whether
+it adapts a model. :mod:`msev_cli.controllers.registry` collects
+them; ``docs/extending.md`` shows a new law as the whole diff a contributor writes.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+__all__ = ["Case", "Controller", "Dataset", "Law"]
+
+
+@dataclass(frozen=True)
+class Dataset:
+    """A per-case dataset of a controller, ``/cases/<case>/<name>`` in the log.
+
+    Attributes
+    ----------
+    name : str
+    shape : tuple
+        Dimensions, each an int or a symbol: ``"K"`` (the samples), ``"n"`` (the model order) or
+        ``"3n"``; ``("K", "3n")`` is Θ̂ over the run.
+    units : str or None
+        ``"output"`` or ``"input"`` for the plant's output or input units, a literal unit such as
+        ``"1"`` or ``"s"``, or None for no ``units`` attribute.
+    per_step : bool
+        True: a row of :meth:`Controller.diagnostics` at every step. False: computed by
+        :meth:`Controller.finish` after the run.
+    """
+
+    name: str
+    shape: tuple
+    units: str | None = None
+    per_step: bool = True
+
+    def allocate_shape(self, samples, order):
+        """The shape for K = ``samples`` and n = ``order``."""
+        dims = {"K": int(samples), "n": int(order), "3n": 3 * int(order)}
+        return tuple(dims[d] if isinstance(d, str) else int(d) for d in self.shape)
+
+
+@dataclass(frozen=True)
+class Case:
+    """One case name of ``cases=[...]``: a law with fixed options.
+
+    Attributes
+    ----------
+    name : str
+        The case name, also the log group ``/cases/<name>``.
+    adapts : bool
+        Whether the case identifies its model online (eq. 12). A case that does not holds the
+        plant's prior model (or, on the test plant, its true parameters).
+    options : Mapping
+        Keyword arguments for the law's ``build``.
+    description : str
+        One line for ``--help`` and the docs.
+    """
+
+    name: str
+    adapts: bool
+    options: Mapping = field(default_factory=dict)
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class Law:
+    """The declaration of a control law.
+
+    Attributes
+    ----------
+    name : str
+    keys : tuple of str
+        The keys of the ``controller`` configuration section that the law owns (a key may hold a
+        sub-mapping, such as ``pid: {kp: ..., ki: ..., kd: ...}``).
+    validate : callable
+        ``validate(section, order) -> dict``: the law's keys of the ``controller`` section,
+        checked (raising :class:`~msev_cli.errors.ConfigError`) and normalised.
+    cases : tuple of Case
+    build : callable
+        ``build(case, config, theta_prior) -> Controller`` from a validated configuration and the
+        prior model Θ that the case starts from or holds (None: ``model.theta0``).
+    """
+
+    name: str
+    keys: tuple
+    validate: Callable
+    cases: tuple
+    build: Callable
 
 
 class Controller(ABC):
@@ -22,6 +112,11 @@ class Controller(ABC):
 
     #: the case name under which the controller's results are logged
     name: str = ""
+    #: the model order n, for the shapes of the datasets (0 for a model-free law)
+    order: int = 0
+    #: what each case of the law logs besides the loop's own ``y``, ``u_dev``, ``du`` and
+    #: ``tracking_error``: a tuple of :class:`Dataset`
+    datasets: tuple = ()
 
     @abstractmethod
     def control(self, y: float) -> float:
@@ -31,9 +126,13 @@ class Controller(ABC):
     def commit(self, u: float) -> None:
         """Record the deviation u(k) actually applied at step k."""
 
-    @abstractmethod
     def diagnostics(self) -> dict:
-        """Per-step values to log: ``theta`` (3n,), ``gain`` (n,), ``xhat`` (n,), ``eps``."""
+        """Per-step values of the law's per-step datasets at the last step."""
+        return {}
+
+    def finish(self, arrays: dict, T: float) -> dict:
+        """Datasets derived from the whole case (the law's datasets with ``per_step=False``)."""
+        return {}
 
     def events(self) -> dict:
         """Counts of safeguard events (projections, clips, guards) over the case."""

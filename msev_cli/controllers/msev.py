@@ -1,8 +1,20 @@
-"""The MSEV control law, eq. (3), on the estimated innovations model."""
+"""The MSEV law, eq. (3), and its three cases: ``adaptive``, ``fixed`` and ``open_loop``.
+
+- ``adaptive``: the MSEV gain on the ARMAX model identified online by eq. (12);
+- ``fixed``: the same law on the prior model, held constant (on the test plant, its true
+  parameters);
+- ``open_loop``: no correction; the estimator still runs, so the log shows what it identifies.
+"""
 
 from __future__ import annotations
 
 import numpy as np
+
+from ..validators import as_float
+from .base import Case, Law
+from .self_tuning import SelfTuningController, estimator_options, validate_cost
+
+__all__ = ["LAW", "MSEVController", "msev_gain"]
 
 
 def msev_gain(phi, psi, W, S, U):
@@ -47,6 +59,72 @@ def msev_gain(phi, psi, W, S, U):
     return gain, denom
 
 
-def weights(W, S, U):
-    """The matrices of eq. (2b) from the validated config: W = diag(W), S as a column, U scalar."""
-    return np.diag(np.asarray(W, dtype=float)), np.asarray(S, dtype=float), float(U)
+class MSEVController(SelfTuningController):
+    """The self-tuning MSEV controller: eq. (3b) on the estimated model.
+
+    Parameters
+    ----------
+    name, order, theta0, adapt, feedback, project_d, **estimator
+        As :class:`~msev_cli.controllers.self_tuning.SelfTuningController`.
+    W, S : sequence of float
+        Weights of eq. (2b), expanded to length n (W is the diagonal).
+    U : float
+        Input weight, U > 0.
+    denominator_min : float, optional
+        Safeguard, off by default: when the scalar ΨᵀWΨ + U + 2ΨᵀS of eq. (3b) falls below this
+        value, the gain is set to zero for that step (counted as ``denominator_guards``).
+    """
+
+    def __init__(self, name, order, W, S, U, denominator_min=None, **options):
+        super().__init__(name, order, **options)
+        self._W, self._S = np.diag(np.asarray(W, dtype=float)), np.asarray(S, dtype=float)
+        self._U = float(U)
+        self.denominator_min = denominator_min
+
+    def gain(self, phi, psi, gamma):
+        gain, denom = msev_gain(phi, psi, self._W, self._S, self._U)
+        guarded = self.denominator_min is not None and not denom > self.denominator_min
+        if guarded:
+            gain = np.zeros(self.order)
+        return gain, {"denominator_guards": guarded}
+
+
+def _validate(section, order):
+    out = validate_cost(section, order)
+    value = section.get("denominator_min")
+    out["denominator_min"] = None if value is None else as_float("controller.denominator_min",
+                                                                 value)  # fmt: skip
+    return out
+
+
+def _build(case, config, theta_prior):
+    model, ctrl = config["model"], config["controller"]
+    theta0 = theta_prior if theta_prior is not None else model.get("theta0")
+    return MSEVController(
+        case.name,
+        model["order"],
+        ctrl["W"],
+        ctrl["S"],
+        ctrl["U"],
+        denominator_min=ctrl.get("denominator_min"),
+        theta0=theta0,
+        project_d=ctrl.get("project_d", True),
+        **case.options,
+        **estimator_options(model),
+    )
+
+
+LAW = Law(
+    name="msev",
+    keys=("W", "S", "U", "project_d", "denominator_min"),
+    validate=_validate,
+    cases=(
+        Case("adaptive", True, {"adapt": True, "feedback": True},
+             "MSEV, eq. (3b), on the ARMAX model identified online"),
+        Case("fixed", False, {"adapt": False, "feedback": True},
+             "MSEV on the prior model, held constant"),
+        Case("open_loop", True, {"adapt": True, "feedback": False},
+             "nominal control only; the estimator still runs"),
+    ),
+    build=_build,
+)  # fmt: skip

@@ -14,7 +14,7 @@ import numpy as np
 from msev_cli.errors import SimulationFailure
 
 from . import aerosonde, integrate
-from . import config as _config
+from . import aircraft_config as _config
 from . import params as pi
 from .linearize import airframe_jacobians, closed_loop_jacobians, discretize
 from .state import DA, DE, DR, N_INPUTS, N_STATES, PHI, THETA, U, V, W

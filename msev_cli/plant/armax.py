@@ -1,7 +1,9 @@
 """The known linear test plant A(q⁻¹)y = B(q⁻¹)u + D(q⁻¹)e, eq. (6), for proving the estimator.
 
 It is simulated in the observer canonical form of eqs. (4)-(8) (see
-:func:`msev_cli.innovations.observer_form`), which reproduces the ARMAX difference equation exactly.
+:func:`msev_cli.innovations.observer_form`), which reproduces the ARMAX difference equation
+exactly. As a plant kind (``kind: armax``, :mod:`msev_cli.plant.loop`) it reads no section besides
+``plant`` and ``truth``; a case that does not adapt holds the model's true parameters.
 """
 
 from __future__ import annotations
@@ -10,26 +12,65 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from ..config import as_float, as_float_list
 from ..errors import ConfigError
 from ..innovations import observer_form
+from ..validators import as_float, as_float_list
+from .loop import LoopPlant
+
+__all__ = ["ArmaxPlant", "build", "default_samples", "from_config", "validate", "validate_plant"]
+
+#: Sections the kind reads besides ``plant`` and ``truth``.
+SECTIONS = ()
 
 
-def validate(section: Mapping) -> None:
-    """Check a ``plant`` section of ``kind: armax``; raise ConfigError naming the key."""
-    for key in ("a", "b", "d"):
-        value = section.get(key)
+def validate_plant(section: Mapping, *, T=None, T_key="T", key="plant") -> dict:
+    """Check a plant section of ``kind: armax``; return it with floats, or raise ConfigError
+    naming the key (``key`` is ``plant`` or ``truth``)."""
+    out = dict(section)
+    for name in ("a", "b", "d"):
+        value = section.get(name)
         if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
-            raise ConfigError(f"plant.{key}", value, "must be a list of numbers (may be empty)")
-        if value:
-            as_float_list(f"plant.{key}", value)
-    if not section.get("b"):
-        raise ConfigError("plant.b", section.get("b"), "must have at least one coefficient")
-    as_float("plant.noise_std", section.get("noise_std"), low=0.0)
-    as_float("plant.excitation_std", section.get("excitation_std"), low=0.0)
+            raise ConfigError(f"{key}.{name}", value, "must be a list of numbers (may be empty)")
+        out[name] = as_float_list(f"{key}.{name}", value, min_length=0)
+    if not out["b"]:
+        raise ConfigError(f"{key}.b", section.get("b"), "must have at least one coefficient")
+    for name in ("noise_std", "excitation_std"):
+        out[name] = as_float(f"{key}.{name}", section.get(name), low=0.0)
+    return out
 
 
-class ArmaxPlant:
+def validate(cfg: Mapping) -> dict:
+    """The kind's sections of a composed configuration, checked: ``plant`` and ``truth``."""
+    from . import truth_section
+
+    plant = validate_plant(cfg["plant"])
+    truth = truth_section(cfg.get("truth"), plant)
+    return {"plant": plant, "truth": None if truth is None else validate_plant(truth, key="truth")}
+
+
+def default_samples(cfg: Mapping):
+    """No default: ``conf/plant/armax.yaml`` sets ``samples``."""
+    return None
+
+
+def from_config(section: Mapping, *, T=None) -> ArmaxPlant:
+    """The plant of a validated section (``T`` is not used: the plant is discrete)."""
+    return ArmaxPlant(
+        section["a"], section["b"], section["d"], section["noise_std"], section["excitation_std"]
+    )
+
+
+def build(config: Mapping, progress=False) -> ArmaxPlant:
+    """The loop plant of a validated configuration: the truth (the model unless ``truth`` names
+    another plant), holding the model's parameters as the prior of the cases that do not adapt."""
+    model = from_config(config["plant"])
+    truth = model if config.get("truth") is None else from_config(config["truth"])
+    truth.model = model
+    truth.excitation_std = model.excitation_std
+    return truth
+
+
+class ArmaxPlant(LoopPlant):
     """ARMAX plant for the closed loop: y(k) = Hx(k) + e(k), x(k+1) = Φx(k) + Ψu(k) + Γe(k).
 
     Parameters
@@ -45,34 +86,32 @@ class ArmaxPlant:
     kind = "armax"
     output_units = "1"
     input_units = "1"
+    units = {"u": "input"}
 
     def __init__(self, a, b, d, noise_std=1.0, excitation_std=1.0):
+        super().__init__()
         self.a, self.b, self.d = (np.asarray(v, dtype=float) for v in (a, b, d))
         self.noise_std = float(noise_std)
         self.excitation_std = float(excitation_std)
         self.phi, self.psi, self.gamma, self.h = observer_form(self.a, self.b, self.d)
-
-    @classmethod
-    def from_config(cls, section: Mapping):
-        return cls(
-            section["a"],
-            section["b"],
-            section["d"],
-            section["noise_std"],
-            section["excitation_std"],
-        )
+        self.model = self
 
     def true_theta(self, order):
         """The true parameters [a, b, d] of eq. (10), each padded with zeros (or truncated) to
-        ``order`` coefficients: the model that the ``fixed`` case holds."""
+        ``order`` coefficients."""
         out = np.zeros((3, int(order)))
         for row, v in zip(out, (self.a, self.b, self.d), strict=True):
             m = min(len(v), len(row))
             row[:m] = v[:m]
         return out.ravel()
 
+    def prior(self, order, adapts):
+        """A case that does not adapt holds the model's true parameters; the others start from
+        ``model.theta0``."""
+        return None if adapts else self.model.true_theta(order)
+
     def start(self, samples, streams):
-        """Reset the state and draw the innovations from ``streams.plant``."""
+        """Reset the state and draw the innovations from the ``plant`` stream."""
         self._x = np.zeros(len(self.psi))
         self._e = self.noise_std * streams("plant").standard_normal(samples)
         self._u = np.zeros(samples)

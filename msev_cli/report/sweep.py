@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from ..config import is_hydra_key
+from ..schema import is_hydra_key
 from .figures import new_figure
 from .tables import METRICS, case_metric_values, config_get
 

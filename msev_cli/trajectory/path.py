@@ -1,33 +1,8 @@
-"""The nominal trajectory Z_nom in the vertical (X, Z) plane, Fig. 3.
+"""Z_nom along the waypoints: the PCHIP interpolant, its compiled evaluation, the initial state.
 
-A trajectory is a handful of waypoints ``(X, h)``: ``X`` is the north (Earth-axis) distance in metres and
-``h`` the altitude in metres above the origin, positive up. The Earth axes are NED, so the nominal
-coordinate that eq. (31) tracks is ``Z_nom = -h``.
-
-Between the waypoints the altitude is a monotone piecewise-cubic Hermite interpolant (PCHIP, Fritsch and
-Carlson). The slopes at the first and last waypoint are set to zero, so the profile starts and ends in
-level flight, and beyond the end waypoints the altitude is held constant; the curve stays C¹ everywhere.
-Where a waypoint has a level neighbour, PCHIP gives it a zero slope, so a ramp between two level
-segments is a smooth cubic S-curve whose steepest slope is 1.5 times the mean slope of the ramp.
-
-Along what is ``Z_nom`` evaluated? With ``along: x`` (the default) the trajectory is a path in the (X, Z)
-plane and ``Z_nom`` is evaluated at the aircraft's own ``X``: ``Z_nom(X(t))``. This is the reading of
-Fig. 3 (a profile over X), and it does not depend on how fast the aircraft flies along the path; the
-thrust rule holds the airspeed only approximately in climbs and descents. With ``along: time`` the path
-is run through at the constant trim airspeed: ``Z_nom(t) = Z_path(X0 + V t)``.
-
-The configuration section (``conf/trajectory/*.yaml``)::
-
-    name: paper
-    kind: waypoints
-    along: x                # or "time"
-    waypoints:              # [X north (m), altitude h (m)], X strictly increasing
-      - [0.0, 100.0]
-      - [2000.0, 100.0]
-    airspeed: 25.0          # trim airspeed (m/s) of the initial state
-    altitude0: 100.0        # altitude (m) of the initial state; the aircraft starts at X = first X
-    samples: 1200           # default number of samples K for this trajectory
+See :mod:`msev_cli.trajectory` for the model.
 """
+
 
 from __future__ import annotations
 
@@ -36,11 +11,10 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from .cache import drop_stale_kernels
-from .config import TRAJECTORY_ALONG as ALONG
-from .config import validate_trajectory as validate
+from ..cache import drop_stale_kernels
+from .settings import validate
 
-__all__ = ["ALONG", "Trajectory", "pchip_slopes", "validate"]
+__all__ = ["ALONG_TIME", "ALONG_X", "Trajectory", "z_nom_eval"]
 
 ALONG_X = 0
 ALONG_TIME = 1
@@ -225,7 +199,7 @@ class Trajectory:
 
     def z_nom_state(self, x, t):
         """``Z_nom`` for states ``x`` (..., 12) at times ``t`` (...), whatever ``along`` is."""
-        from .plant import state as st  # the aircraft's state indices
+        from ..plant import state as st  # the aircraft's state indices
 
         x = np.asarray(x, dtype=float)
         return self.z_nom(x[..., st.X] if self.along == "x" else np.asarray(t, dtype=float))
@@ -248,7 +222,7 @@ class Trajectory:
     def initial_trim(self, aircraft):
         """``(x0, trim)``: the initial state of :meth:`initial_state` and the trim it came from
         (its ``.u`` holds the trim elevator, the nominal search's first starting point)."""
-        from .plant import state as st
+        from ..plant import state as st
 
         trim = aircraft.trim(self.airspeed, self.altitude0, gamma=0.0)
         x = np.array(trim.x, dtype=np.float64).copy()

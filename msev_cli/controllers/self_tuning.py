@@ -1,0 +1,153 @@
+"""The self-tuning structure shared by the model-based laws: estimator, predictor, state feedback.
+
+At every step k (Fig. 1): the pseudolinear regression of eq. (12) updates Θ̂ (unless the case
+holds its model); eqs. (5) and (8) give the observer canonical form (Φ̂, Ψ̂, Γ̂) of Θ̂, with D̂
+projected onto the stable polynomials first; the law computes its gain for that model; the
+correction is Δu(k) = gain · x̂(k), x̂(k) = E{x(k) | Y(k−1)} of eq. (3a); after the input is
+applied the predictor advances x̂ with y(k) and u(k).
+
+A law subclasses :class:`SelfTuningController` and implements :meth:`~SelfTuningController.gain`.
+The model and the gain are rebuilt only when Θ̂ changes, so that a case that holds its model
+builds them once.
+"""
+
+from __future__ import annotations
+
+from ..estimation import PseudoLinearRegression
+from ..innovations import StatePredictor, observer_form, split_theta, stabilize_polynomial
+from ..plant.time_constants import armax_time_constant
+from ..validators import as_bool, as_float, as_float_list, is_number
+from .base import Controller, Dataset
+
+__all__ = ["DATASETS", "SelfTuningController", "estimator_options", "validate_cost"]
+
+#: What every self-tuning case logs per case.
+DATASETS = (
+    Dataset("eps", ("K",), "output"),
+    Dataset("theta", ("K", "3n"), "1"),
+    Dataset("gain", ("K", "n")),
+    Dataset("xhat", ("K", "n")),
+    Dataset("time_constant", ("K",), "s", per_step=False),
+)
+
+#: The keys of the ``model`` section that configure the estimator of eq. (12).
+ESTIMATOR_KEYS = ("p0", "forgetting", "residual", "max_trace", "reset_trace")
+
+
+def estimator_options(model):
+    """The :class:`~msev_cli.estimation.PseudoLinearRegression` options of a validated ``model``
+    section."""
+    return {key: model.get(key) for key in ESTIMATOR_KEYS}
+
+
+def _weight(key, value, n, pattern):
+    """A weight given as a scalar (the paper's pattern) or an explicit list of length n.
+
+    ``pattern="diag-first"`` gives W = [w, 0, ..., 0] (eq. 32); ``pattern="ones"`` gives
+    S = s·[1, ..., 1] (eq. 33).
+    """
+    if is_number(value):
+        v = as_float(key, value)
+        return [v] + [0.0] * (n - 1) if pattern == "diag-first" else [v] * n
+    return as_float_list(key, value, length=n)
+
+
+def validate_cost(section, order):
+    """The weights of the stage cost (2b) and the D projection, from the ``controller`` section.
+
+    Returns ``W`` (the diagonal, length n; a scalar w means diag{w, 0, …, 0}, eq. 32), ``S``
+    (length n; a scalar s means s·[1, …, 1]ᵀ, eq. 33), ``U`` > 0 and ``project_d``.
+    """
+    from ..errors import ConfigError
+
+    W = _weight("controller.W", section.get("W"), order, "diag-first")
+    if min(W) < 0:
+        raise ConfigError("controller.W", W, "must be non-negative (W >= 0)")
+    return {
+        "W": W,
+        "S": _weight("controller.S", section.get("S"), order, "ones"),
+        "U": as_float("controller.U", section.get("U"), low=0.0, low_open=True),
+        "project_d": as_bool("controller.project_d", section.get("project_d", True)),
+    }
+
+
+class SelfTuningController(Controller):
+    """A state-feedback law on the ARMAX model of order n identified online by eq. (12).
+
+    Parameters
+    ----------
+    name : str
+        Case name for the log.
+    order : int
+        ARMAX order n.
+    theta0 : array_like, optional
+        Initial (or, with ``adapt=False``, fixed) parameter vector [a, b, d].
+    adapt : bool
+        Update Θ̂ with eq. (12); ``False`` holds ``theta0``.
+    feedback : bool
+        Apply Δu = gain · x̂; ``False`` gives the open loop (the estimator still runs).
+    project_d : bool
+        Project D̂ onto stable polynomials before the predictor uses it (counted as
+        ``d_projections``).
+    **estimator
+        ``p0``, ``forgetting``, ``residual``, ``max_trace``, ``reset_trace`` for
+        :class:`~msev_cli.estimation.PseudoLinearRegression`.
+    """
+
+    datasets = DATASETS
+
+    def __init__(self, name, order, theta0=None, adapt=True, feedback=True, project_d=True,
+                 **estimator):  # fmt: skip
+        self.name = name
+        self.order = int(order)
+        self.adapt, self.feedback, self.project_d = adapt, feedback, project_d
+        self.estimator = PseudoLinearRegression(self.order, theta0=theta0, **estimator)
+        self.predictor = StatePredictor(self.order)
+        self._counts = {"d_projections": 0}
+        self._last = None
+        self._model_key = None  # the Θ that self._model was built from
+
+    def gain(self, phi, psi, gamma):
+        """The law's gain for the model (Φ, Ψ, Γ): ``(gain (n,), flags)``, where ``flags`` maps
+        the name of each safeguard the law has to whether it acted (counted in the log)."""
+        raise NotImplementedError
+
+    def _law(self, theta):
+        """Eqs. (5), (8) and the law's gain for the estimate ``theta``, rebuilt only when Θ̂
+        changes: (Φ, Ψ, Γ, gain, flags)."""
+        key = theta.tobytes()
+        if key != self._model_key:
+            a, b, d = split_theta(theta, self.order)
+            projected = False
+            if self.project_d:
+                d, projected = stabilize_polynomial(d)
+            phi, psi, gamma, _ = observer_form(a, b, d)
+            gain, flags = self.gain(phi, psi, gamma)
+            flags = {"d_projections": projected, **flags}
+            self._model, self._model_key = (phi, psi, gamma, gain, flags), key
+        return self._model
+
+    def control(self, y):
+        eps = self.estimator.update(y, adapt=self.adapt)
+        phi, psi, gamma, gain, flags = self._law(self.estimator.theta)
+        for event, happened in flags.items():
+            self._counts[event] = self._counts.get(event, 0) + int(happened)
+        xhat = self.predictor.xhat.copy()
+        du = float(gain @ xhat) if self.feedback else 0.0
+        self._last = (phi, psi, gamma, y, eps, gain, xhat)
+        return du
+
+    def commit(self, u):
+        phi, psi, gamma, y, *_ = self._last
+        self.estimator.record_input(u)
+        self.predictor.advance(phi, psi, gamma, y, u)
+
+    def diagnostics(self):
+        *_, eps, gain, xhat = self._last
+        return {"theta": self.estimator.theta.copy(), "gain": gain, "xhat": xhat, "eps": eps}
+
+    def finish(self, arrays, T):
+        return {"time_constant": armax_time_constant(arrays["theta"][:, : self.order], T)}
+
+    def events(self):
+        return {**self._counts, **self.estimator.events.as_dict()}

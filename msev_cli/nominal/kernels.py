@@ -1,0 +1,173 @@
+"""The compiled prediction of eq. (31): hold δE over N samples, return the deflection.
+
+Every function here is ``numba.njit(cache=True)``; they call the plant's compiled
+:func:`msev_cli.plant.integrate.step` and the trajectory's compiled
+:func:`msev_cli.trajectory.path.z_nom_eval`, so that one cost evaluation runs without Python.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from ..cache import drop_stale_kernels
+from ..plant import integrate as _integrate
+from ..plant import state as _st
+from ..trajectory.path import z_nom_eval
+
+__all__ = ["PENALTY", "deflection", "deflection_cost", "predict", "secant_search", "snap_to_bound"]
+
+#: Cost of a candidate whose prediction leaves the plant's domain (m²).
+PENALTY = 1.0e12
+
+
+@numba.njit(cache=True)
+def predict(x0, de, horizon, T, n_sub, t0, params):
+    """Integrate ``horizon`` samples from ``x0`` with δE = ``de`` held and δA = δR = 0 (compiled).
+
+    Returns the state at ``t0 + horizon*T``, or NaNs if a step leaves the plant's domain.
+    """
+    u = np.zeros(3)
+    u[_st.DE] = de
+    wind = np.zeros(3)
+    x = x0.copy()
+    for j in range(horizon):
+        x = _integrate.step(x, u, T, n_sub, t0 + j * T, wind, params)
+        if _integrate.domain_error(x, params) != 0:
+            x[:] = np.nan
+            return x
+    return x
+
+
+@numba.njit(cache=True)
+def deflection_cost(de, x0, horizon, T, n_sub, t0, params, table, mode):
+    """Eq. (31): the cost [Z((k+N)T) − Z_nom((k+N)T)]² of holding δE = ``de`` from ``x0`` (compiled).
+
+    Parameters
+    ----------
+    de : float
+        Candidate elevator deflection (rad), held over ``horizon`` samples.
+    x0 : ndarray, shape (12,)
+        Nominal state at ``t0`` = kT.
+    horizon : int
+        N.
+    T : float
+        Sampling period (s).
+    n_sub : int
+        RK4 substeps per period of the prediction.
+    t0 : float
+        kT (s).
+    params : ndarray
+        The aircraft's parameter vector.
+    table, mode
+        The trajectory, from :meth:`msev_cli.trajectory.Trajectory.table` and ``.mode``.
+
+    Returns
+    -------
+    float
+        The squared deflection (m²), or :data:`PENALTY` if the prediction leaves the domain.
+    """
+    e = deflection(de, x0, horizon, T, n_sub, t0, params, table, mode)
+    if not np.isfinite(e):
+        return PENALTY
+    return e * e
+
+
+@numba.njit(cache=True)
+def deflection(de, x0, horizon, T, n_sub, t0, params, table, mode):
+    """The signed deflection Z((k+N)T) − Z_nom((k+N)T) (m) of holding δE = ``de`` (compiled).
+
+    Arguments as :func:`deflection_cost`; NaN if the prediction leaves the plant's domain.
+    """
+    x = predict(x0, de, horizon, T, n_sub, t0, params)
+    z = x[_st.Z]
+    if not np.isfinite(z):
+        return np.nan
+    return z - z_nom_eval(table, mode, x[_st.X], t0 + horizon * T)
+
+
+
+@numba.njit(cache=True)
+def snap_to_bound(de, f, lo, hi, snap, x0, horizon, T, n_sub, t0, params, table, mode):
+    """Replace a solution within ``snap`` of a bound by the bound when that is no worse."""
+    n = 0
+    for bound in (lo, hi):
+        if abs(de - bound) <= snap and de != bound:
+            fb = deflection_cost(bound, x0, horizon, T, n_sub, t0, params, table, mode)
+            n += 1
+            if fb <= f:
+                de = bound
+                f = fb
+    return de, f, n
+
+
+
+@numba.njit(cache=True)
+def secant_search(
+    guess, slope, lo, hi, xatol, maxfun, snap, x0, horizon, T, n_sub, t0, params, table, mode
+):  # fmt: skip
+    """Eq. (31) at one sample by a bounded secant iteration on the signed deflection (compiled).
+
+    Where the deflection e(δE) = Z((k+N)T) − Z_nom((k+N)T) is monotone in δE, the minimiser of e²
+    over [lo, hi] is the root of e, or the bound nearest to it. From ``guess`` the iteration takes
+    secant steps clipped to the bounds, the first with ``slope`` (de/dδE at the previous sample),
+    and stops when a step is at most ``xatol`` or when it is clipped onto the bound it starts
+    from. It gives up (``converged`` false; the caller falls back to :func:`bounded_search`) when
+    the slope is not usable, changes sign (e is not monotone there), a prediction leaves the
+    domain, or ``maxfun`` is reached.
+
+    Returns
+    -------
+    de, f : float
+        The elevator (rad) and its cost e² (m²).
+    nfev : int
+        Evaluations. None left the domain: the iteration gives up at the first that does.
+    slope : float
+        The last secant slope (m/rad), the next sample's first slope.
+    converged : bool
+        False when the iteration gave up; ``de``, ``f`` are then not a solution.
+    """
+    a = guess
+    ea = deflection(a, x0, horizon, T, n_sub, t0, params, table, mode)
+    n = 1
+    ok = np.isfinite(ea)
+    s = slope
+    if ok and not (np.isfinite(s) and s != 0.0):
+        h = 1e-3 if a + 1e-3 <= hi else -1e-3
+        eh = deflection(a + h, x0, horizon, T, n_sub, t0, params, table, mode)
+        n += 1
+        s = (eh - ea) / h
+        ok = np.isfinite(s) and s != 0.0
+    best, ebest = a, ea
+    converged = False
+    while ok and n < maxfun:
+        b = a - ea / s
+        b = min(max(b, lo), hi)
+        if b == a:  # clipped onto the bound it starts from: the root lies beyond it
+            converged = True
+            break
+        eb = deflection(b, x0, horizon, T, n_sub, t0, params, table, mode)
+        n += 1
+        if not np.isfinite(eb):
+            ok = False
+            break
+        if abs(eb) <= abs(ebest):
+            best, ebest = b, eb
+        if abs(b - a) <= xatol:
+            converged = True
+            break
+        s_new = (eb - ea) / (b - a)
+        if not np.isfinite(s_new) or s_new == 0.0 or s_new * s < 0.0:
+            ok = False
+            break
+        s = s_new
+        a, ea = b, eb
+    if not converged:
+        return best, ebest * ebest, n, np.nan, False
+    de, f, n3 = snap_to_bound(best, ebest * ebest, lo, hi, snap, x0, horizon, T, n_sub, t0, params, table,
+                      mode)  # fmt: skip
+    return de, f, n + n3, s, True
+
+
+# numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
+drop_stale_kernels(deflection_cost)

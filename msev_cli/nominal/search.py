@@ -1,0 +1,304 @@
+"""The search of eq. (31), sample by sample (Fig. 2), with the method the section names.
+
+See :mod:`msev_cli.nominal` for the methods; the compiled cost is in
+:mod:`msev_cli.nominal.kernels`. SciPy's optimisers are imported inside the functions that use
+them.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from ..plant import integrate as _integrate
+from ..plant import state as _st
+from ..trajectory.path import ALONG_X
+from .kernels import PENALTY, deflection_cost, secant_search, snap_to_bound
+from .result import NominalResult, check_feasibility
+from .settings import validate, validate_run
+
+__all__ = ["bounded_search", "compute_nominal", "fminbound"]
+
+
+def fminbound(a, b, xatol, maxfun, x0, horizon, T, n_sub, t0, params, table, mode):
+    """Brent's bounded minimisation of :func:`deflection_cost` over δE in [a, b].
+
+    :func:`scipy.optimize.minimize_scalar` with ``method="bounded"`` (``xatol``, ``maxiter =
+    maxfun``) on the compiled cost, counting the evaluations that left the plant's domain.
+
+    Returns
+    -------
+    xf, fx : float
+        The minimiser and its cost.
+    nfev : int
+        Cost evaluations.
+    npen : int
+        Evaluations whose prediction left the plant's domain (cost :data:`PENALTY`).
+    """
+    from scipy.optimize import minimize_scalar
+
+    penalised = [0]
+
+    def cost(de):
+        f = deflection_cost(de, x0, horizon, T, n_sub, t0, params, table, mode)
+        penalised[0] += f >= PENALTY
+        return f
+
+    res = minimize_scalar(
+        cost, bounds=(a, b), method="bounded", options={"xatol": xatol, "maxiter": maxfun}
+    )
+    return float(res.x), float(res.fun), int(res.nfev), penalised[0]
+
+
+
+def bounded_search(
+    guess, lo, hi, window, xatol, maxfun, snap, x0, horizon, T, n_sub, t0, params, table, mode
+):
+    """Eq. (31) at one sample by the warm-started bounded method.
+
+    :func:`fminbound` over ``[guess − window, guess + window] ∩ [lo, hi]``; if the minimiser is
+    within ``10 xatol`` of an edge of that window that is not a bound, again over ``[lo, hi]``
+    (the better of the two is kept); then :func:`_snap`.
+
+    Returns
+    -------
+    de, f : float
+        The elevator (rad) and its cost (m²).
+    nfev : int
+        Cost evaluations.
+    npen : int
+        Evaluations whose prediction left the plant's domain.
+    """
+    a = max(lo, guess - window)
+    b = min(hi, guess + window)
+    de, f, n, npen = fminbound(a, b, xatol, maxfun, x0, horizon, T, n_sub, t0, params, table, mode)
+    edge = 10.0 * xatol
+    if (a > lo and de - a <= edge) or (b < hi and b - de <= edge):
+        de2, f2, n2, p2 = fminbound(
+            lo, hi, xatol, maxfun, x0, horizon, T, n_sub, t0, params, table, mode
+        )
+        n += n2
+        npen += p2
+        if f2 <= f:
+            de = de2
+            f = f2
+    de, f, n3 = snap_to_bound(de, f, lo, hi, snap, x0, horizon, T, n_sub, t0, params, table, mode)
+    return de, f, n + n3, npen
+
+
+
+def _progress_bar(total, enabled, desc):
+    from tqdm.auto import tqdm
+
+    stream = sys.stderr
+    on = bool(enabled) and hasattr(stream, "isatty") and stream.isatty()
+    return tqdm(total=total, desc=desc, unit="sample", disable=not on, leave=False, file=stream)
+
+
+def _nelder_mead(cfg, x0, t0, guess, horizon, T, n_pred, params, table, mode):
+    """Eq. (31) at one sample by Nelder–Mead (SciPy, with bounds), from ``guess``.
+
+    The initial simplex is ``[guess, guess ± simplex_step]``; the search stops when the simplex is
+    within ``xatol`` in δE and ``fatol`` in cost. Returns ``(de, f, nfev, npen)``.
+    """
+    from scipy.optimize import minimize
+
+    lo, hi = cfg["bounds"]
+    count = [0, 0]
+
+    def cost(v):
+        count[0] += 1
+        f = deflection_cost(float(v[0]), x0, horizon, T, n_pred, t0, params, table, mode)
+        count[1] += f >= PENALTY
+        return f
+
+    step = cfg["simplex_step"]
+    other = guess + step if guess + step <= hi else guess - step
+    res = minimize(
+        cost,
+        x0=np.array([guess]),
+        method="Nelder-Mead",
+        bounds=[(lo, hi)],
+        options={
+            "xatol": cfg["xatol"],
+            "fatol": cfg["fatol"],
+            "maxiter": cfg["maxiter"],
+            "initial_simplex": np.array([[guess], [other]]),
+        },
+    )
+    de = float(np.clip(res.x[0], lo, hi))
+    f = float(res.fun)
+    de, f, n = snap_to_bound(de, f, lo, hi, cfg["snap"], x0, horizon, T, n_pred, t0, params, table, mode)
+    return de, f, count[0] + n, count[1]
+
+
+def compute_nominal(
+    aircraft,
+    trajectory,
+    T,
+    samples,
+    horizon,
+    method="bounded",
+    bounds=(-0.25, 0.25),
+    tol=None,
+    progress=False,
+    nominal_section=None,
+):
+    """Eq. (31): the nominal elevator δE_nom(kT) and state, by receding-horizon search (Fig. 2).
+
+    For k = 0 … K−1: from the nominal state x(kT), find the δE in ``bounds`` that, held over samples
+    k … k+N−1 with δA = δR = 0, minimises [Z((k+N)T) − Z_nom((k+N)T)]²; apply it for one period to get
+    x((k+1)T). The first sample's search starts from the trim elevator, every later one from the
+    previous solution.
+
+    Parameters
+    ----------
+    aircraft : msev_cli.plant.Aircraft
+        Provides ``params``, ``n_sub`` and ``trim``.
+    trajectory : msev_cli.trajectory.Trajectory
+        Z_nom and the initial state.
+    T : float
+        Sampling period (s).
+    samples : int
+        K, the number of control samples.
+    horizon : int
+        N >= 1.
+    method : {"bounded", "secant", "nelder-mead"}
+        The optimiser (overridden by ``nominal_section["method"]`` when that is given).
+    bounds : (float, float)
+        Elevator bounds (rad).
+    tol : float or None
+        ``xatol``, the optimiser's tolerance on δE (rad); default 1e-5.
+    progress : bool
+        Show a tqdm bar on stderr (only when stderr is a terminal).
+    nominal_section : Mapping or None
+        A full ``nominal`` section; when given it supersedes ``method``, ``bounds`` and ``tol``.
+
+    Returns
+    -------
+    NominalResult
+        With ``status`` ``"ok"``, ``"infeasible"`` or ``"failed"`` and the matching ``warnings``.
+        The infeasibility rule (``infeasible_run``) is applied here with ``on_infeasible="warn"``
+        unless the section says ``"error"``.
+    """
+    if nominal_section is None:
+        nominal_section = {"method": method, "bounds": list(bounds)}
+        if tol is not None:
+            nominal_section["xatol"] = tol
+    cfg = validate(nominal_section)
+    result = run_search(aircraft, trajectory, T, samples, horizon, cfg, progress)
+    return check_feasibility(result, cfg["infeasible_run"], cfg["on_infeasible"])
+
+
+def plant_substeps(aircraft, T):
+    """RK4 substeps per period of the plant itself at sampling period ``T``."""
+    return int(aircraft.n_substeps(T))
+
+
+def _sample_search(cfg, horizon, T, n_pred, params, table, mode):
+    """The search of one sample of eq. (31) for ``cfg["method"]``.
+
+    Returns ``search(x, t, guess, slope) -> (de, nfev, npen, slope)``: from the nominal state ``x``
+    at time ``t``, warm-started at ``guess`` (and, for ``secant``, the previous ``slope``), the
+    elevator, the cost evaluations, those that left the plant's domain, and the next slope.
+    ``secant`` falls back to ``bounded`` where it gives up.
+    """
+    lo, hi = cfg["bounds"]
+    xatol, maxiter, snap = cfg["xatol"], cfg["maxiter"], cfg["snap"]
+
+    def bounded(x, t, guess, slope):
+        de, _, n, npen = bounded_search(
+            guess, lo, hi, cfg["window"], xatol, maxiter, snap, x, horizon, T, n_pred, t, params,
+            table, mode,
+        )  # fmt: skip
+        return de, n, npen, slope
+
+    def secant(x, t, guess, slope):
+        de, _, n, slope, converged = secant_search(
+            guess, slope, lo, hi, xatol, maxiter, snap, x, horizon, T, n_pred, t, params, table,
+            mode,
+        )  # fmt: skip
+        if converged:
+            return de, n, 0, slope
+        de, n2, npen, _ = bounded(x, t, guess, slope)
+        return de, n + n2, npen, slope
+
+    def nelder_mead(x, t, guess, slope):
+        de, _, n, npen = _nelder_mead(cfg, x, t, guess, horizon, T, n_pred, params, table, mode)
+        return de, n, npen, slope
+
+    return {"bounded": bounded, "secant": secant, "nelder-mead": nelder_mead}[cfg["method"]]
+
+
+def run_search(aircraft, trajectory, T, samples, horizon, cfg, progress):
+    T, K, N = validate_run(T, samples, horizon)
+    params = np.ascontiguousarray(aircraft.params, dtype=np.float64)
+    n_sub = plant_substeps(aircraft, T)
+    n_pred = n_sub if cfg["n_sub"] is None else cfg["n_sub"]
+    table = trajectory.table()
+    mode = trajectory.mode
+    x0, trim = trajectory.initial_trim(aircraft)
+    lo, hi = cfg["bounds"]
+
+    xs = np.full((K + 1, 12), np.nan)
+    us = np.zeros((K, 3))
+    evals = np.zeros(K, dtype=np.int64)
+    limited = np.zeros(K, dtype=np.bool_)
+    xs[0] = x0
+    guess = min(max(float(np.asarray(trim.u)[_st.DE]), lo), hi)
+    slope = np.nan  # secant: estimated by a finite difference at the first sample
+    code0 = int(_integrate.domain_error(x0, params))
+    fail_k, code = (0, code0) if code0 else (-1, 0)
+    search = _sample_search(cfg, N, T, n_pred, params, table, mode)
+    wind = np.zeros(3)
+    with _progress_bar(K, progress, f"nominal N={N}") as bar:
+        for k in range(K if fail_k < 0 else 0):
+            de, evals[k], npen, slope = search(xs[k], k * T, guess, slope)
+            limited[k] = npen > 0
+            us[k, _st.DE] = de
+            x_next = _integrate.step(xs[k], us[k], T, n_sub, k * T, wind, params)
+            code = int(_integrate.domain_error(x_next, params))
+            if code:
+                fail_k = k
+                break
+            xs[k + 1] = x_next
+            guess = de
+            bar.update()
+    status, failure, failure_step, msgs = "ok", None, None, []
+    if fail_k >= 0:
+        reason = _integrate.DOMAIN_REASONS.get(int(code), f"domain error code {int(code)}")
+        status, failure_step = "failed", int(fail_k)
+        if code0:
+            failure = f"the initial (trimmed) state is outside the aircraft's domain: {reason}"
+            xs[1:] = np.nan
+            us[:] = np.nan
+        else:
+            failure = (
+                f"the nominal state left the aircraft's domain during sample k = {fail_k} "
+                f"(t = {fail_k * T:.1f}–{(fail_k + 1) * T:.1f} s) with δE = "
+                f"{us[fail_k, _st.DE]:+.4f} rad: {reason}"
+            )
+            us[fail_k + 1 :, :] = np.nan
+        msgs.append(failure)
+    if mode == ALONG_X:
+        z_des = trajectory.z_nom(xs[:, _st.X])
+    else:
+        z_des = trajectory.z_nom(np.arange(K + 1) * T)
+    z_des = np.where(np.isfinite(xs[:, _st.Z]), z_des, np.nan)
+    return NominalResult(
+        x=xs,
+        u=us,
+        z_desired=z_des,
+        deflection=xs[:, _st.Z] - z_des,
+        evaluations=evals,
+        domain_limited=limited,
+        horizon=N,
+        method=cfg["method"],
+        bounds=(lo, hi),
+        T=T,
+        status=status,
+        warnings=msgs,
+        failure=failure,
+        failure_step=failure_step,
+    )

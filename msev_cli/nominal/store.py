@@ -1,0 +1,201 @@
+"""The on-disk cache of nominal solutions: content-keyed ``.npz`` files, written atomically.
+
+:func:`load_or_compute_nominal` stores results under ``cache_dir`` as ``nominal-<key>.npz``, keyed
+by :func:`cache_key`, and writes them atomically (a temporary file in the same directory, then
+:func:`os.replace`), so parallel jobs computing the same key are safe.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+
+from ..cache import atomic_savez, code_fingerprint, content_key, load_npz
+from .result import NominalResult, check_feasibility
+from .search import plant_substeps, run_search
+from .settings import validate, validate_run
+
+__all__ = ["CACHE_FORMAT", "cache_key", "cache_path", "load_or_compute_nominal"]
+
+#: Version of the cache file layout and of the algorithm; bump it to invalidate every cached nominal.
+CACHE_FORMAT = 1
+
+#: Keys of the nominal section that change the computed arrays (and so enter the cache key).
+OPTIMISER_KEYS = (
+    "method",
+    "bounds",
+    "xatol",
+    "fatol",
+    "maxiter",
+    "window",
+    "simplex_step",
+    "snap",
+    "n_sub",
+)
+
+
+def _plant_identity(aircraft, T):
+    """What of the aircraft enters the key: its parameter vector, substeps and config, if any."""
+    params = np.ascontiguousarray(aircraft.params, dtype=np.float64)
+    ident = {
+        "params_sha256": hashlib.sha256(params.tobytes()).hexdigest(),
+        "params_len": int(params.size),
+        "n_sub": plant_substeps(aircraft, T),
+    }
+    config = getattr(aircraft, "config", None)
+    if config is not None:
+        ident["config"] = _plain(config)
+    return ident
+
+
+def _plain(obj):
+    """A JSON-able copy: mappings with string keys, lists, floats/ints/str/bool/None."""
+    if isinstance(obj, Mapping):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _plain(obj.tolist())
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return repr(float(obj))
+    if obj is None or isinstance(obj, str):
+        return obj
+    return repr(obj)
+
+
+def cache_key(aircraft, trajectory, T, samples, horizon, nominal_section):
+    """SHA-256 key of everything the nominal solution depends on, and nothing else.
+
+    The key hashes: the cache format :data:`CACHE_FORMAT`; the plant (parameter vector, substeps,
+    its configuration mapping when the aircraft exposes ``.config``, and a fingerprint of the plant's
+    and this module's source code); the validated trajectory section; T; N; K; and the optimiser
+    settings (:data:`OPTIMISER_KEYS` of the validated nominal section). ``infeasible_run`` and
+    ``on_infeasible`` are not in it: they are applied to the cached arrays after loading.
+
+    Returns
+    -------
+    str
+        64 hex digits.
+    """
+    T, K, N = validate_run(T, samples, horizon)
+    cfg = validate(nominal_section)
+    payload = {
+        "format": CACHE_FORMAT,
+        "plant": _plant_identity(aircraft, T),
+        "code": code_fingerprint(),
+        "trajectory": _plain(trajectory.config),
+        "T": repr(T),
+        "horizon": N,
+        "samples": K,
+        "optimiser": _plain({k: cfg[k] for k in OPTIMISER_KEYS}),
+    }
+    return content_key(payload)
+
+
+def cache_path(cache_dir, key):
+    """The cache file for ``key`` under ``cache_dir``."""
+    return Path(cache_dir) / f"nominal-{key}.npz"
+
+
+def save_result(path, result, key):
+    """Write ``result`` to ``path`` atomically: a temporary file in the same directory, then
+    :func:`os.replace`. Concurrent writers of the same key each replace the file whole."""
+    meta = {
+        "key": key,
+        "format": CACHE_FORMAT,
+        "horizon": result.horizon,
+        "method": result.method,
+        "bounds": list(result.bounds),
+        "T": result.T,
+        "status": result.status,
+        "warnings": [w for w in result.warnings if not w.startswith("infeasible trajectory")],
+        "failure": result.failure,
+        "failure_step": result.failure_step,
+    }
+    atomic_savez(
+        path,
+        x=result.x,
+        u=result.u,
+        z_desired=result.z_desired,
+        deflection=result.deflection,
+        evaluations=result.evaluations,
+        domain_limited=result.domain_limited,
+        meta=np.array(json.dumps(meta)),
+    )
+
+
+def load_result(path, key=None):
+    """Read a cached result; ``None`` if it is missing, unreadable or for another key."""
+    data = load_npz(path)
+    if data is None:
+        return None
+    try:
+        meta = json.loads(str(data["meta"]))
+        if meta.get("format") != CACHE_FORMAT or (key is not None and meta.get("key") != key):
+            return None
+        status = meta["status"] if meta["status"] == "failed" else "ok"
+        return NominalResult(
+            x=data["x"],
+            u=data["u"],
+            z_desired=data["z_desired"],
+            deflection=data["deflection"],
+            evaluations=data["evaluations"],
+            domain_limited=data["domain_limited"],
+            horizon=int(meta["horizon"]),
+            method=meta["method"],
+            bounds=tuple(meta["bounds"]),
+            T=float(meta["T"]),
+            status=status,
+            warnings=list(meta["warnings"]),
+            failure=meta["failure"],
+            failure_step=meta["failure_step"],
+        )
+    except (ValueError, KeyError, TypeError, json.JSONDecodeError):
+        return None
+
+
+def load_or_compute_nominal(
+    aircraft, trajectory, T, samples, horizon, nominal_section, cache_dir, progress=False
+):
+    """The nominal solution from the cache under ``cache_dir``, or computed and stored there.
+
+    Parameters
+    ----------
+    aircraft, trajectory, T, samples, horizon
+        As in :func:`compute_nominal`.
+    nominal_section : Mapping or None
+        The ``nominal`` configuration section (validated here).
+    cache_dir : str, os.PathLike or None
+        The cache directory (top-level ``cache_dir``, default ``runs/.cache``); created if missing.
+        ``None`` disables the cache.
+    progress : bool
+        Progress bar while computing.
+
+    Returns
+    -------
+    (NominalResult, bool)
+        The result and whether it came from the cache (``cache_hit``).
+    """
+    cfg = validate(nominal_section)
+    if cache_dir is None:
+        result = run_search(aircraft, trajectory, T, samples, horizon, cfg, progress)
+        return check_feasibility(result, cfg["infeasible_run"], cfg["on_infeasible"]), False
+    key = cache_key(aircraft, trajectory, T, samples, horizon, cfg)
+    path = cache_path(cache_dir, key)
+    result = load_result(path, key) if path.exists() else None
+    hit = result is not None
+    if not hit:
+        result = run_search(aircraft, trajectory, T, samples, horizon, cfg, progress)
+        save_result(path, result, key)
+    return check_feasibility(result, cfg["infeasible_run"], cfg["on_infeasible"]), hit
+
+
+# numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).

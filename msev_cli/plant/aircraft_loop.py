@@ -1,0 +1,280 @@
+"""The aircraft as a plant kind (``kind: aircraft``): the true aircraft in the loop of Fig. 1.
+
+The *model* aircraft (the ``plant`` section) and the ``trajectory`` give the nominal control of
+eq. (31) (``nominal``), the prior ARMAX model and the linearised time constants (``prior``). The
+*true* aircraft that the loop flies is the model with the ``mismatch`` applied, or the aircraft
+that ``truth`` names. ``disturbance`` adds turbulence. Everything that only the aircraft needs
+(the gust group, ``z_meas``, the time-constant agreement, the nominal and prior groups of the log)
+comes from here, through the protocol of :mod:`msev_cli.plant.loop`.
+
+Validation (:func:`validate`) loads neither numba nor SciPy; :func:`build` does the work.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Mapping
+
+import numpy as np
+
+from ..validators import as_float, as_int, as_mapping
+from . import state as st
+from .aircraft_config import to_dict, validate_aircraft
+from .loop import LoopPlant
+
+__all__ = [
+    "AircraftLoopPlant",
+    "SECTIONS",
+    "build",
+    "default_samples",
+    "from_config",
+    "prepare",
+    "true_aircraft_section",
+    "validate",
+    "validate_plant",
+]
+
+#: Sections the kind reads besides ``plant`` and ``truth``.
+SECTIONS = ("trajectory", "nominal", "disturbance", "mismatch", "prior")
+
+
+def validate_plant(section, *, T=None, T_key="T"):
+    """Check an aircraft plant section (see :func:`msev_cli.plant.aircraft_config.validate_aircraft`)
+    and return it as a plain dict."""
+    validate_aircraft(section, T=T, T_key=T_key)
+    return to_dict(section)
+
+
+def validate(cfg: Mapping) -> dict:
+    """The kind's sections of a composed configuration whose ``T`` is already checked, each
+    checked and normalised: ``plant``, ``truth``, ``trajectory``, ``nominal``, ``disturbance``,
+    ``mismatch`` and ``prior``."""
+    from .. import disturbances
+    from ..nominal.settings import validate as validate_nominal
+    from ..trajectory.settings import validate as validate_trajectory
+    from . import truth_section
+
+    T = cfg["T"]
+    out = {"plant": validate_plant(cfg["plant"], T=T)}
+    truth = truth_section(cfg.get("truth"), out["plant"])
+    out["truth"] = None if truth is None else validate_plant(truth, T=T)
+    out["trajectory"] = validate_trajectory(as_mapping("trajectory", cfg.get("trajectory")))
+    out["nominal"] = validate_nominal(as_mapping("nominal", cfg.get("nominal")))
+    out["disturbance"] = disturbances.validate(as_mapping("disturbance", cfg.get("disturbance")))
+    mismatch = as_mapping("mismatch", cfg.get("mismatch"))
+    mismatch["mass_scale"] = as_float(
+        "mismatch.mass_scale", mismatch.get("mass_scale"), low=0.0, low_open=True
+    )
+    mismatch["mass_rate"] = as_float("mismatch.mass_rate", mismatch.get("mass_rate"))
+    mismatch["altitude_offset"] = as_float(
+        "mismatch.altitude_offset", mismatch.get("altitude_offset")
+    )
+    out["mismatch"] = mismatch
+    prior = as_mapping("prior", cfg.get("prior"))
+    prior["samples"] = as_int("prior.samples", prior.get("samples"), minimum=10)
+    prior["dither_std"] = as_float(
+        "prior.dither_std", prior.get("dither_std"), low=0.0, low_open=True
+    )
+    if "p0" in prior:
+        prior["p0"] = as_float("prior.p0", prior["p0"], low=0.0, low_open=True)
+    out["prior"] = prior
+    return out
+
+
+def default_samples(cfg: Mapping):
+    """The trajectory's default length, ``trajectory.samples``."""
+    traj = cfg.get("trajectory")
+    return traj.get("samples") if isinstance(traj, Mapping) else None
+
+
+def from_config(section, *, T=0.5):
+    """The :class:`~msev_cli.plant.aircraft.Aircraft` of a validated section."""
+    from .aircraft import Aircraft
+
+    return Aircraft.from_config(section, T=T)
+
+
+def true_aircraft_section(plant, mismatch):
+    """The ``plant`` section of the true aircraft: the model's, with the configured mismatch.
+
+    ``mismatch.mass_scale`` multiplies the mass and every inertia; ``mismatch.mass_rate`` [kg/s]
+    replaces the model's mass rate (the non-stationarity of the true aircraft).
+    """
+    section = copy.deepcopy(dict(plant))
+    scale = float(mismatch.get("mass_scale", 1.0))
+    section["mass"] = float(section["mass"]) * scale
+    section["inertia"] = {k: float(v) * scale for k, v in section["inertia"].items()}
+    section["mass_rate"] = float(mismatch.get("mass_rate", section.get("mass_rate", 0.0)))
+    return section
+
+
+def prepare(config, progress=False):
+    """Model and true aircraft, trajectory, nominal control, prior model and linearisation.
+
+    Returns a dict with ``model``, ``true``, ``trajectory``, ``nominal``, ``nominal_hit``,
+    ``theta_prior``, ``time_constant`` (linearised), ``prior_hit``.
+    """
+    from .. import prior
+    from ..errors import SimulationFailure
+    from ..nominal import cache_key, load_or_compute_nominal
+    from ..trajectory import Trajectory
+
+    T, K, N = config["T"], config["samples"], config["horizon"]
+    model = from_config(config["plant"], T=T)
+    truth = config.get("truth")
+    if truth is None:
+        truth = true_aircraft_section(config["plant"], config["mismatch"])
+    true = from_config(truth, T=T)
+    traj = Trajectory.from_config(config["trajectory"])
+    cache_dir = config.get("cache_dir")
+    nominal, hit = load_or_compute_nominal(
+        model, traj, T, K, N, config["nominal"], cache_dir, progress=progress
+    )
+    if nominal.status == "failed":
+        raise SimulationFailure(nominal.failure_step or 0, f"nominal control: {nominal.failure}")
+    key = cache_key(model, traj, T, K, N, config["nominal"])
+    theta, tau, prior_hit = prior.load_or_compute(
+        model, nominal, key, T, config["model"]["order"], dict(config["prior"]), cache_dir
+    )
+    return {
+        "model": model,
+        "true": true,
+        "trajectory": traj,
+        "nominal": nominal,
+        "nominal_hit": hit,
+        "theta_prior": theta,
+        "time_constant": tau,
+        "prior_hit": prior_hit,
+    }
+
+
+def build(config, progress=False):
+    """The :class:`AircraftLoopPlant` of a validated configuration, with its log groups."""
+    from ..disturbances import make_turbulence
+
+    ref = prepare(config, progress)
+    disturbance = config["disturbance"]
+    turbulence = None
+    if disturbance.get("kind", "none") != "none":
+
+        def turbulence(rng):
+            return make_turbulence(disturbance, config["T"], rng)
+
+    plant = AircraftLoopPlant(
+        ref["true"], ref["nominal"], config["T"], config["mismatch"]["altitude_offset"], turbulence
+    )
+    plant.theta_prior = ref["theta_prior"]
+    nominal = ref["nominal"]
+    plant.groups = {
+        "nominal/x": (nominal.x, "SI (state order of eq. 29)"),
+        "nominal/u": (nominal.u, "rad"),
+        "nominal/z_desired": (nominal.z_desired, "m"),
+        "nominal/deflection": (nominal.deflection, "m"),
+        "nominal/evaluations": nominal.evaluations,
+        "nominal/domain_limited": np.asarray(nominal.domain_limited, dtype=np.float64),
+        "linearization/time_constant": (ref["time_constant"], "s"),
+        "prior/theta": (ref["theta_prior"], "1"),
+    }
+    plant.attrs = {
+        "nominal": {**nominal.attrs(), "cache_hit": bool(ref["nominal_hit"])},
+        "prior": {"cache_hit": bool(ref["prior_hit"]), **config["prior"]},
+    }
+    return plant
+
+
+class AircraftLoopPlant(LoopPlant):
+    """The true aircraft in the loop of Fig. 1, tracking the nominal trajectory.
+
+    The output is the altitude deviation y(k) = Z(k) − Z_ref(k), where Z_ref is the nominal
+    trajectory ``nominal.x[:, Z]`` that the nominal control produces on the model; the input
+    deviation is the elevator correction: δE(k) = δE_nom(k) + Δu(k), saturated at the airframe's
+    bound, with δA and δR left to the inner lateral loop. Gusts from ``turbulence_factory`` (a
+    callable taking the ``turbulence`` random stream) are held over each sample and enter
+    through the air-relative velocity.
+
+    Every case starts from (or holds) the prior model identified offline on the model aircraft
+    (:attr:`theta_prior`).
+    """
+
+    kind = "aircraft"
+    output_units = "m"
+    input_units = "rad"
+    units = {
+        "x": "SI (state order of eq. 29)",
+        "u": "input",
+        "saturated": "1",
+        "z_ref": "output",
+        "z_meas": "output",
+    }
+
+    def __init__(self, aircraft, nominal, T, altitude_offset=0.0, turbulence_factory=None):
+        super().__init__()
+        self.aircraft, self.nominal, self.T = aircraft, nominal, float(T)
+        self.altitude_offset = float(altitude_offset)
+        self.turbulence_factory = turbulence_factory
+        self.theta_prior = None
+        self._first_gust = None
+
+    def prior(self, order, adapts):
+        return self.theta_prior
+
+    def start(self, samples, streams):
+        K = samples
+        self._x = np.full((K + 1, st.N_STATES), np.nan)
+        self._x[0] = self.nominal.x[0]
+        self._x[0, st.Z] -= self.altitude_offset
+        self._u = np.full((K, st.N_INPUTS), np.nan)
+        self._gust = np.zeros((K, 3))
+        self._saturated = np.zeros(K, dtype=bool)
+        self._z_ref = self.nominal.x[: K + 1, st.Z]
+        self._turb = None
+        if self.turbulence_factory is not None:
+            self._turb = self.turbulence_factory(streams("turbulence"))
+
+    def output(self, k):
+        return float(self._x[k, st.Z] - self._z_ref[k])
+
+    def apply(self, k, du):
+        x = self._x[k]
+        u = self.nominal.u[k].copy()
+        limit = self.aircraft.saturation
+        de = u[st.DE] + du
+        self._saturated[k] = abs(de) >= limit
+        u[st.DE] = min(max(de, -limit), limit)
+        if self._turb is not None:
+            # the filters are scaled with the airspeed: body velocity relative to the last gust
+            air = x[:3] - (self._gust[k - 1] if k else 0.0)
+            self._gust[k] = self._turb.step(float(np.linalg.norm(air)), float(-x[st.Z]))
+        self._x[k + 1] = self.aircraft.step(x, u, self.T, t=k * self.T, wind=self._gust[k])
+        self._u[k] = u
+        return float(u[st.DE] - self.nominal.u[k, st.DE])
+
+    def arrays(self):
+        K = len(self._u)
+        if self._first_gust is None:
+            self._first_gust = self._gust
+        return {
+            "x": self._x,
+            "u": self._u,
+            "saturated": self._saturated.astype(np.float64),
+            "z_ref": self._z_ref[:K],
+        }
+
+    def finish_case(self, arrays, metrics):
+        """``z_meas`` = y + Z_ref (the measured altitude), and the agreement of the case's
+        ARMAX time constant with the linearised model's (Fig. 14), for a model-based case."""
+        from ..metrics import time_constant_agreement
+
+        arrays["z_meas"] = arrays["y"] + arrays["z_ref"]
+        if "time_constant" in arrays:
+            tau_lin = self.groups["linearization/time_constant"][0][: len(arrays["y"])]
+            metrics["time_constant_agreement"] = time_constant_agreement(
+                arrays["time_constant"], tau_lin
+            )
+
+    def finish_run(self, cases):
+        """The gusts of the first case, ``/disturbance/gust``, when there is turbulence."""
+        if self.turbulence_factory is not None and self._first_gust is not None:
+            self.groups["disturbance/gust"] = (self._first_gust, "m/s")
+
+

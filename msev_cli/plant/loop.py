@@ -1,0 +1,93 @@
+"""The loop-plant protocol: what the closed loop of Fig. 1 needs from a plant.
+
+A plant kind (``plant.kind`` in the configuration) is a module of this package, listed in
+:data:`msev_cli.plant.KINDS`, with four module-level names:
+
+``SECTIONS``
+    The top-level configuration sections that the kind reads besides ``plant`` and ``truth``
+    (the aircraft: ``trajectory``, ``nominal``, ``disturbance``, ``mismatch``, ``prior``).
+``validate(cfg) -> dict``
+    Check the kind's sections of a composed configuration (a plain dict) and return them
+    normalised, ``plant`` and ``truth`` included. It must load neither numba nor SciPy: it runs
+    before every job of a sweep.
+``default_samples(cfg) -> int or None``
+    The number of samples K when the configuration leaves ``samples`` null.
+``build(config, progress=False) -> LoopPlant``
+    The loop plant of a validated configuration: the *true* plant that the loop flies, with
+    everything the run needs from the *model* (the nominal control, the prior).
+
+The model (``plant``) is what the nominal control and the prior are computed on; the truth
+(``truth``: null for the model itself, with the kind's mismatch, or the name of another
+``conf/plant`` configuration of the same kind) is what the loop flies.
+
+:class:`LoopPlant` is the interface of the object that ``build`` returns.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+__all__ = ["LoopPlant"]
+
+
+class LoopPlant(ABC):
+    """The plant in the loop of Fig. 1, as the loop sees it.
+
+    Per case, the loop calls :meth:`start`, then for k = 0 … K−1 :meth:`output` and
+    :meth:`apply`, then :meth:`arrays` and :meth:`finish_case`. After every case it calls
+    :meth:`finish_run` once.
+
+    Attributes
+    ----------
+    kind : str
+        The plant kind, recorded as the log's root attribute ``plant_kind``.
+    output_units, input_units : str
+        Units of the output deviation y and of the input deviation u.
+    units : dict
+        Units of the arrays of :meth:`arrays` (``"output"``/``"input"`` mean the two above).
+    excitation_std : float
+        Standard deviation of the white excitation that the loop adds to the input (0: none).
+    groups : dict
+        Run-level datasets for the log: HDF5 path → array or (array, units).
+    attrs : dict
+        Run-level group attributes for the log: group path → attributes.
+    """
+
+    kind: str = ""
+    output_units: str = "1"
+    input_units: str = "1"
+    units: dict = {}
+    #: standard deviation of the white excitation that the loop adds to the input
+    excitation_std: float = 0.0
+
+    def __init__(self):
+        self.groups, self.attrs = {}, {}
+
+    @abstractmethod
+    def start(self, samples, streams):
+        """Reset for a new case of ``samples`` steps; ``streams(purpose)`` gives the random
+        stream of a purpose (the same numbers in every case)."""
+
+    @abstractmethod
+    def output(self, k):
+        """The true output deviation y(k) from its reference, before measurement noise."""
+
+    @abstractmethod
+    def apply(self, k, du):
+        """Apply the correction Δu(k) over one sample; return the input deviation actually
+        applied (after saturation)."""
+
+    @abstractmethod
+    def arrays(self):
+        """Per-case arrays for the log (for example the state history)."""
+
+    @abstractmethod
+    def prior(self, order, adapts):
+        """The model Θ = [a, b, d] of order ``order`` that a case starts from (``adapts``) or holds
+        (not ``adapts``), or None for ``model.theta0``."""
+
+    def finish_case(self, arrays, metrics):  # noqa: B027 - optional, nothing by default
+        """Add plant-specific datasets and metrics of one case, in place."""
+
+    def finish_run(self, cases):  # noqa: B027 - optional, nothing by default
+        """Add plant-specific run-level datasets (to :attr:`groups`) after every case."""

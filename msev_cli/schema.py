@@ -1,0 +1,147 @@
+"""The configuration schema of a run: key names, types, ranges and one-line errors.
+
+:func:`validate` takes the composed configuration as a plain mapping (no Hydra objects) and returns a
+normalised copy in which every value has its documented type and shape. It raises
+:class:`~msev_cli.errors.ConfigError` naming the key, the value and the rule at the first violation,
+before any simulation work starts. Each section is validated once, by its owner:
+
+- the run-level keys and the ``model`` and ``noise`` sections, here;
+- the ``controller`` section, by the controller registry (each law checks its own keys,
+  :func:`msev_cli.controllers.registry.validate`);
+- ``plant``, ``truth`` and the sections that only a plant kind reads (the aircraft's
+  ``trajectory``, ``nominal``, ``disturbance``, ``mismatch``, ``prior``), by the plant kind's
+  module (:data:`msev_cli.plant.KINDS`).
+
+The result is what the simulation and the log use; the constructors downstream trust it.
+Validation loads neither numba nor SciPy.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Mapping, Sequence
+
+from . import controllers
+from .errors import ConfigError
+from .plant import KINDS, kind_module
+from .validators import as_bool, as_choice, as_float, as_float_list, as_int, as_mapping
+
+__all__ = ["KEYS", "RESIDUALS", "check_keys", "is_hydra_key", "top_level_keys", "validate"]
+
+#: The run-level keys (sections included) that every run has; a plant kind adds its own
+#: sections (``SECTIONS`` of its module). ``paper`` belongs to ``+experiment=paper``.
+RUN_KEYS = {
+    "T", "samples", "seed", "cases", "horizon", "progress", "cache_dir", "resume", "max_error",
+    "noise", "plant", "truth", "model", "controller", "paper",
+}  # fmt: skip
+
+#: Every key of the sections checked here, per section (``controller`` is the registry's).
+KEYS = {
+    "model": {"order", "p0", "theta0", "forgetting", "residual", "max_trace", "reset_trace"},
+    "noise": {"var"},
+}
+
+RESIDUALS = ("posterior", "prior")
+
+
+def top_level_keys():
+    """Every top-level key a configuration may hold: the run's and every plant kind's sections."""
+    return RUN_KEYS.union(*(kind_module(kind).SECTIONS for kind in KINDS))
+
+
+def is_hydra_key(key: str) -> bool:
+    """Whether an override key (``+``/``~`` prefixes allowed) sets Hydra's own configuration
+    (``hydra.launcher.n_jobs``, ``hydra/launcher``), not msev's."""
+    key = key.lstrip("+~")
+    return key == "hydra" or key.startswith(("hydra.", "hydra/"))
+
+
+def check_keys(cfg: Mapping) -> None:
+    """Raise ConfigError for a key that no part of msev reads (a typo, or a stray ``+key=``)."""
+    rule = "unknown key (msev run --help lists the keys)"
+    for key in cfg:
+        if key not in top_level_keys():
+            raise ConfigError(str(key), cfg[key], rule)
+    for section, allowed in KEYS.items():
+        node = cfg.get(section)
+        if isinstance(node, Mapping):
+            for key in node:
+                if key not in allowed:
+                    raise ConfigError(f"{section}.{key}", node[key], rule)
+
+
+def _optional_positive(key, value):
+    return None if value is None else as_float(key, value, low=0.0, low_open=True)
+
+
+def _validate_model(section):
+    model = as_mapping("model", section)
+    n = model["order"] = as_int("model.order", model.get("order"), minimum=1)
+    model["p0"] = as_float("model.p0", model.get("p0"), low=0.0, low_open=True)
+    model["forgetting"] = as_float(
+        "model.forgetting", model.get("forgetting"), low=0.0, high=1.0, low_open=True
+    )
+    model["residual"] = as_choice("model.residual", model.get("residual"), RESIDUALS)
+    theta0 = model.get("theta0")
+    model["theta0"] = None if theta0 is None else as_float_list("model.theta0", theta0, 3 * n)
+    for key in ("max_trace", "reset_trace"):
+        model[key] = _optional_positive(f"model.{key}", model.get(key))
+    return model
+
+
+def _validate_cases(cases):
+    names = controllers.case_names()
+    rule = f"must be a non-empty list of {', '.join(names)}"
+    if isinstance(cases, (str, Mapping)) or not isinstance(cases, Sequence) or not cases:
+        raise ConfigError("cases", cases, rule)
+    for case in cases:
+        controllers.case(case)
+    if len(set(cases)) != len(cases):
+        raise ConfigError("cases", list(cases), "must not repeat a case")
+    return list(cases)
+
+
+def validate(cfg: Mapping) -> dict:
+    """Validate a composed configuration and return a normalised plain-dict copy.
+
+    Parameters
+    ----------
+    cfg : Mapping
+        The resolved configuration, e.g. ``OmegaConf.to_container(cfg, resolve=True)``.
+
+    Returns
+    -------
+    dict
+        The same configuration with every section normalised by its owner (for example
+        ``controller.W`` and ``controller.S`` expanded to lists of length ``model.order``,
+        the defaults of ``nominal`` and ``disturbance`` filled in) and ``samples`` resolved.
+
+    Raises
+    ------
+    ConfigError
+        At the first key that breaks its rule.
+    """
+    check_keys(cfg)
+    out = copy.deepcopy(dict(cfg))
+    out["T"] = as_float("T", cfg.get("T"), low=0.0, low_open=True)
+    out["seed"] = as_int("seed", cfg.get("seed"), minimum=0)
+    out["cases"] = _validate_cases(cfg.get("cases"))
+    out["horizon"] = as_int("horizon", cfg.get("horizon"), 1)
+    out["progress"] = as_bool("progress", cfg.get("progress", False))
+    out["resume"] = as_bool("resume", cfg.get("resume", False))
+    out["model"] = model = _validate_model(cfg.get("model"))
+    controller = as_mapping("controller", cfg.get("controller"))
+    out["controller"] = controllers.validate(controller, model["order"])
+    out["max_error"] = as_float("max_error", cfg.get("max_error"), low=0.0, low_open=True)
+    noise = as_mapping("noise", cfg.get("noise"))
+    noise["var"] = as_float("noise.var", noise.get("var"), low=0.0)
+    out["noise"] = noise
+
+    plant = as_mapping("plant", cfg.get("plant"))
+    kind = kind_module(plant.get("kind"))
+    samples = cfg.get("samples")
+    if samples is None:
+        samples = kind.default_samples(cfg)
+    out["samples"] = as_int("samples", samples, minimum=1)
+    out.update(kind.validate({**out, "plant": plant}))
+    return out
