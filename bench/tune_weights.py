@@ -19,7 +19,7 @@ GRID = {"U": [1.0, 3.0, 10.0, 30.0, 100.0, 1000.0], "W": [0.01, 0.1], "S": [0.0,
 
 
 def one(job):
-    from msev_cli.cli import compose_config
+    from msev_cli.cli.compose import compose_config
     from msev_cli.schema import validate
     from msev_cli.simulate import run
 

@@ -4,7 +4,8 @@
 defaults:
   - _self_
   - model: armax
-  - controller: aerosonde
+  - controller/laws@controller: default   # every law's own settings (conf/controller/laws/)
+  - controller: aerosonde                 # the weights preset, which may override them
   - trajectory: paper
   - nominal: default
   - disturbance: none
@@ -40,7 +41,7 @@ prior:                 # the prior ARMAX model, identified offline from the mode
 hydra:
   callbacks:
     summary:
-      _target_: msev_cli.cli.SweepSummary
+      _target_: msev_cli.cli.sweep.SweepSummary
   job:
     chdir: false
     config:

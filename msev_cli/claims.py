@@ -7,7 +7,7 @@
    and on average by at least :data:`MARGIN` (relative);
 2. both are below the open loop's in every seed;
 3. the ARMAX time constant follows the linearised one: the median over samples (after the first
-   :data:`BURN_IN` of the run) of |ln(τ_ARMAX / τ_lin)| is below ln 2 (within a factor of 2);
+   :data:`msev_cli.metrics.BURN_IN` of the run) of |ln(τ_ARMAX / τ_lin)| is below ln 2 (within a factor of 2);
 4. with ``disturbance=paper`` every adaptive case completes, and its mean RMS error is at most
    :data:`TURBULENCE_FACTOR` times the mean without turbulence.
 
@@ -22,18 +22,17 @@ import sys
 
 import numpy as np
 
-from .metrics import BURN_IN, time_constant_agreement
-
 MOST = 0.8
 MARGIN = 0.10
 TC_LOG_RATIO = float(np.log(2.0))
 TURBULENCE_FACTOR = 2.0
-__all__ = ["check", "measure", "time_constant_agreement", "BURN_IN"]
+__all__ = ["check", "measure"]
 
 
 def measure(seeds, overrides=(), progress=False):
-    """RMS tracking errors per case and seed, and time-constant agreement, as a dict of arrays."""
-    from .cli import compose_config
+    """RMS tracking errors of every case of the runs, per seed, and the adaptive case's
+    time-constant agreement, as a dict of arrays (the cases are those the runs logged)."""
+    from .cli.compose import compose_config
     from .schema import validate
     from .simulate import run
 
@@ -47,7 +46,7 @@ def measure(seeds, overrides=(), progress=False):
             rms.setdefault(case.name, []).append(case.metrics["rms_tracking_error"])
             status.setdefault(case.name, []).append(case.status)
             if case.name == "adaptive":
-                agreement.append(case.metrics["time_constant_agreement"])
+                agreement.append(case.metrics.get("time_constant_agreement", np.nan))
     out = {k: np.array(v) for k, v in rms.items()}
     out["agreement"] = np.array(agreement)
     out["status"] = status

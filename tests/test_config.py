@@ -5,7 +5,7 @@ from importlib.resources import files
 import pytest
 
 from msev_cli.cli import compose_config
-from msev_cli.config import validate
+from msev_cli.schema import validate
 from msev_cli.errors import ConfigError
 
 from .conftest import run_cli
@@ -89,7 +89,7 @@ def test_validation_does_not_load_the_simulation_libraries():
     code = (
         "import sys\n"
         "from msev_cli.cli import compose_config\n"
-        "from msev_cli.config import validate\n"
+        "from msev_cli.schema import validate\n"
         "for o in ([], ['disturbance=dryden'], ['plant=armax']):\n"
         "    validate(compose_config(o))\n"
         "heavy = ['scipy.optimize', 'scipy.linalg', 'scipy.signal', 'h5py', 'matplotlib', 'numba',\n"

@@ -257,7 +257,7 @@ def test_report_refuses_bad_files_with_one_line(tmp_path, kind):
     ],
 )
 def test_sweep_validation_composes_each_job_as_hydra_does(overrides):
-    from msev_cli.cli import _job_configs, compose_config
+    from msev_cli.cli.compose import _job_configs, compose_config
 
     ((_, fast),) = list(_job_configs([overrides]))
     assert fast == compose_config(overrides)

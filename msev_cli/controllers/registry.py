@@ -95,4 +95,3 @@ def make_controller(name, config, theta_prior=None):
     """
     law, spec = case(name)
     return law.build(spec, config, theta_prior)
-

@@ -21,6 +21,7 @@ from ..validators import as_float, as_int, as_mapping
 from . import state as st
 from .aircraft_config import to_dict, validate_aircraft
 from .loop import LoopPlant
+from .presets import truth_section
 
 __all__ = [
     "AircraftLoopPlant",
@@ -52,7 +53,6 @@ def validate(cfg: Mapping) -> dict:
     from .. import disturbances
     from ..nominal.settings import validate as validate_nominal
     from ..trajectory.settings import validate as validate_trajectory
-    from . import truth_section
 
     T = cfg["T"]
     out = {"plant": validate_plant(cfg["plant"], T=T)}
@@ -276,5 +276,3 @@ class AircraftLoopPlant(LoopPlant):
         """The gusts of the first case, ``/disturbance/gust``, when there is turbulence."""
         if self.turbulence_factory is not None and self._first_gust is not None:
             self.groups["disturbance/gust"] = (self._first_gust, "m/s")
-
-

@@ -16,6 +16,7 @@ from ..errors import ConfigError
 from ..innovations import observer_form
 from ..validators import as_float, as_float_list
 from .loop import LoopPlant
+from .presets import truth_section
 
 __all__ = ["ArmaxPlant", "build", "default_samples", "from_config", "validate", "validate_plant"]
 
@@ -41,8 +42,6 @@ def validate_plant(section: Mapping, *, T=None, T_key="T", key="plant") -> dict:
 
 def validate(cfg: Mapping) -> dict:
     """The kind's sections of a composed configuration, checked: ``plant`` and ``truth``."""
-    from . import truth_section
-
     plant = validate_plant(cfg["plant"])
     truth = truth_section(cfg.get("truth"), plant)
     return {"plant": plant, "truth": None if truth is None else validate_plant(truth, key="truth")}

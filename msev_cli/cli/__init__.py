@@ -1,0 +1,73 @@
+"""The ``msev`` command line: ``msev run`` (a Hydra application), ``msev report``, ``msev rerun``.
+
+This package is the only part of msev that touches Hydra's global state:
+
+- :mod:`~msev_cli.cli.compose`: composing configurations and checking every job of a sweep before
+  any work (also used by :mod:`msev_cli.claims`, the benchmarks and the tests);
+- :mod:`~msev_cli.cli.run`: ``msev run`` (the Hydra application) and ``msev rerun``;
+- :mod:`~msev_cli.cli.sweep`: the summary at the end of a sweep, and what is left when it stops;
+- :mod:`~msev_cli.cli.report`: ``msev report``.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+# One BLAS thread per process: msev's matrices are small (at most 12 x 12), where threaded BLAS
+# only adds overhead, and sweeps get their parallelism from one process per job. Set before numpy
+# is imported; an explicit setting in the environment wins.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+from .. import __version__  # noqa: E402 - after the BLAS thread settings
+from ..errors import MsevError  # noqa: E402
+from .compose import compose_config  # noqa: E402
+from .report import cmd_report  # noqa: E402
+from .run import cmd_rerun, cmd_run, fail  # noqa: E402
+
+__all__ = ["compose_config", "console_main", "main"]
+
+TOP_HELP = f"""msev {__version__}: the modified minimum state error variance (MSEV) self-tuning
+controller of Miskovic, Djurovic and Kovacevic, reproduced on a nonlinear 6-DOF aircraft.
+
+usage: msev COMMAND [ARGS]
+
+commands:
+  run [-m] [KEY=VALUE ...]   simulate and write runs/<timestamp>/log.h5 (a Hydra app; -m sweeps)
+  report PATH [--out DIR]    turn logs (a log.h5, a run dir, or a sweep dir) into tables and figures
+  rerun PATH [--out DIR]     repeat a logged run exactly from the config stored in its log
+
+examples:
+  msev run                                   # the paper's default experiment
+  msev run horizon=4 noise.var=50
+  msev run -m horizon=2,4,20 model.order=2,3,4
+  msev report runs/
+
+Run 'msev run --help', 'msev report --help' or 'msev rerun --help' for more."""
+
+
+def main(argv=None):
+    """Entry point of the ``msev`` command."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help", "help"):
+        print(TOP_HELP)
+        return 0
+    if argv[0] in ("-V", "--version"):
+        print(f"msev {__version__}")
+        return 0
+    command, rest = argv[0], argv[1:]
+    commands = {"run": cmd_run, "report": cmd_report, "rerun": cmd_rerun}
+    if command not in commands:
+        return fail(f"unknown command {command!r}; commands: {', '.join(commands)} (msev --help)")
+    try:
+        return commands[command](rest)
+    except MsevError as exc:
+        return fail(str(exc), code=1)
+    except KeyboardInterrupt:
+        return fail("interrupted", code=130)
+
+
+def console_main():
+    """Console-script wrapper: exit with :func:`main`'s return code."""
+    sys.exit(main())

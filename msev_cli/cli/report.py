@@ -1,0 +1,46 @@
+"""``msev report``: the command line of :func:`msev_cli.report.report`."""
+
+from __future__ import annotations
+
+import argparse
+
+__all__ = ["cmd_report", "report_parser"]
+
+
+def report_parser():
+    parser = argparse.ArgumentParser(
+        prog="msev report",
+        description=(
+            "Turn msev logs into the paper's figures 3-17, tables (CSV, Markdown, LaTeX), sweep "
+            "figures and an index.html. PATH is a log.h5, a run directory, or a folder searched "
+            "recursively for log.h5 files (a sweep). Reads logs only; never re-simulates. A "
+            "figure that no log provides is skipped with a line naming the run it needs; failed "
+            "or unreadable runs are listed in the report. See docs/report.md."
+        ),
+        epilog=(
+            "examples:\n  msev report runs/2026-12-13_10-00-00\n  msev report runs/multirun"
+            "\n  msev report runs/paper --format png,pdf --out paper-figures"
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("path", metavar="PATH", help="log.h5, run directory or sweep directory")
+    parser.add_argument(
+        "--out", metavar="DIR", help="output directory (default: PATH/report/, or the log's "
+        "directory/report/ for a log file)"
+    )  # fmt: skip
+    parser.add_argument(
+        "--format", default="png", metavar="FMT[,FMT]",
+        help="figure formats, comma-separated, among png, pdf, svg (default: png)",
+    )  # fmt: skip
+    return parser
+
+
+def cmd_report(args):
+    from ..report import report
+
+    opts = report_parser().parse_args(args)
+    return report(opts.path, out=opts.out, formats=opts.format)
+
+
+# --------------------------------------------------------------------------------------------
+# msev rerun

@@ -1,0 +1,216 @@
+"""``msev run``: the Hydra application, and ``msev rerun``.
+
+:func:`cmd_run` checks every job (:func:`msev_cli.cli.compose.prevalidate`) and the output
+directory before any work, then hands over to Hydra, whose task function :func:`_task` calls the
+plain :func:`msev_cli.simulate.execute`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import sys
+
+from .. import __version__
+from ..errors import ConfigError, MsevError
+from .compose import CONFIG_MODULE, expand_overrides, first_line, prevalidate
+from .sweep import LAUNCHER_MODULES, state, sweep_stopped
+
+__all__ = ["cmd_rerun", "cmd_run", "fail", "rerun_parser"]
+
+log = logging.getLogger("msev")
+
+
+def fail(message, code=2):
+    """Print ``msev: message`` on stderr; return the exit code ``code``."""
+    print(f"msev: {message}", file=sys.stderr)
+    return code
+
+
+def _task(cfg):
+    """Hydra task function: validate, simulate, write the log. One line of outcome."""
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+    from omegaconf import OmegaConf
+
+    from ..schema import validate
+    from ..simulate import execute
+
+    hc = HydraConfig.get()
+    multirun = hc.mode == RunMode.MULTIRUN
+    plain = OmegaConf.to_container(cfg, resolve=True)
+    try:
+        config = validate(plain)
+    except ConfigError as exc:
+        print(f"msev: {exc}", file=sys.stderr)
+        if multirun:
+            # a job that the up-front check could not see (e.g. from a sweeper config): record it
+            from pathlib import Path
+
+            from ..log import LOG_NAME, write_failed_log
+
+            path = Path(hc.runtime.output_dir) / LOG_NAME
+            write_failed_log(path, plain, str(exc), overrides=hc.overrides.task)
+            return "failed"
+        sys.exit(2)
+    progress = config["progress"] and sys.stderr.isatty()
+    overrides = list(hc.overrides.task)
+    # the keys left out of a job's directory name do not change its results either
+    ignore = set(hc.job.config.override_dirname.exclude_keys)
+    if config.get("resume") and _complete_log_exists(hc.runtime.output_dir, config, ignore):
+        log.info("msev: skipped %s: a complete log with this config exists", hc.runtime.output_dir)
+        return "complete"
+    path, status, error = execute(config, hc.runtime.output_dir, progress, overrides)
+    if status == "complete":
+        log.info("msev: wrote %s", path)
+    else:
+        log.error("msev: run failed (%s); log written to %s", error, path)
+        if not multirun:
+            sys.exit(1)
+    return status
+
+
+def _complete_log_exists(out_dir, config, ignore=("resume",)):
+    """True when ``out_dir/log.h5`` is a complete log of the same configuration, keys in
+    ``ignore`` (``resume``, ``progress``, ``cache_dir``: they do not change results) aside."""
+    from pathlib import Path
+
+    from ..log import LOG_NAME, read_log
+
+    path = Path(out_dir) / LOG_NAME
+    if not path.is_file():
+        return False
+    try:
+        old = read_log(path, data=False)
+    except MsevError:
+        return False
+    mine = {k: v for k, v in config.items() if k not in ignore}
+    theirs = {k: v for k, v in old.config.items() if k not in ignore}
+    return old.complete and mine == theirs
+
+
+def _hydra_app():
+    import hydra
+
+    return hydra.main(
+        version_base="1.3", config_path="pkg://" + CONFIG_MODULE, config_name="config"
+    )(_task)
+
+
+def _output_dir_problem(args):
+    """A one-line problem with the output directory that Hydra would create, or None."""
+    from pathlib import Path
+
+    multirun = "-m" in args or "--multirun" in args
+    key = "hydra.sweep.dir=" if multirun else "hydra.run.dir="
+    target = next((a[len(key) :] for a in args if a.startswith(key)), "runs")
+    path = Path(target).absolute()
+    probe = path
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
+        return f"output directory {target}: cannot be created ({probe} is not a writable directory)"
+    return None
+
+
+def _skip_sweeper_recomposition():
+    """Stop Hydra's basic sweeper from composing every job a second time in this process.
+
+    Before it launches a batch, ``BasicSweeper.sweep`` composes every job's configuration to
+    catch composition errors early (``validate_batch_is_legal``; Hydra's comment there: "This can
+    be a bit slow for large jobs"). :func:`prevalidate` has already composed and validated every
+    job, once per group choice, so the second pass only costs time: 0.19 s a job, serial, before
+    the first job starts (a sequential sweep of 100 short jobs: 47.4 s with it, 30.6 s without).
+    Launchers still compose each job themselves. Called only after :func:`prevalidate` has
+    passed, in this process only; other sweepers are not touched.
+    """
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+
+    BasicSweeper.validate_batch_is_legal = lambda self, batch: None
+
+
+def cmd_run(args):
+    passthrough = {"--help", "-h", "--hydra-help", "--cfg", "-c", "--info", "-i", "--resolve"}
+    overrides = [a for a in args if not a.startswith("-")]
+    multirun = "-m" in args or "--multirun" in args
+    shown = {"--cfg", "-c", "--info", "-i"}.intersection(args)
+    if multirun and shown:
+        return fail(f"-m cannot be combined with {sorted(shown)[0]}: Hydra runs one mode at a time")
+    if not passthrough.intersection(args):
+        error = prevalidate(overrides) or _output_dir_problem(args)
+        if error:
+            return fail(error.removeprefix("msev: "))
+        _skip_sweeper_recomposition()
+    sys.argv = ["msev run", *args]
+    state.update(sweep_failed=False, sweep_dir=None)
+    if not multirun or os.environ.get("HYDRA_FULL_ERROR"):
+        _hydra_app()()
+        return 1 if state["sweep_failed"] else 0
+    # Let an exception of the launcher reach this function instead of Hydra's traceback printer.
+    os.environ["HYDRA_FULL_ERROR"] = "1"
+    try:
+        _hydra_app()()
+    except KeyboardInterrupt:
+        sweep_stopped("interrupted", len(expand_overrides(overrides)))
+        return 130
+    except Exception as exc:
+        if not type(exc).__module__.startswith(LAUNCHER_MODULES):
+            raise
+        sweep_stopped(first_line(exc), len(expand_overrides(overrides)))
+        return 1
+    finally:
+        del os.environ["HYDRA_FULL_ERROR"]
+    return 1 if state["sweep_failed"] else 0
+
+
+# --------------------------------------------------------------------------------------------
+# msev report
+
+
+def rerun_parser():
+    parser = argparse.ArgumentParser(
+        prog="msev rerun",
+        description=(
+            "Repeat a logged run exactly from the configuration stored in its log. The new log "
+            "goes to --out (default: <run dir>-rerun). With the same msev version the datasets "
+            "are bitwise identical."
+        ),
+        epilog="example:\n  msev rerun runs/multirun/2026-12-13_10-00-00/horizon=4,seed=3",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("path", metavar="PATH", help="a log.h5 or the run directory holding it")
+    parser.add_argument("--out", metavar="DIR", help="output directory (default: PATH-rerun)")
+    return parser
+
+
+def cmd_rerun(args):
+    from pathlib import Path
+
+    from ..log import find_logs, read_log
+    from ..schema import validate
+    from ..simulate import execute
+
+    opts = rerun_parser().parse_args(args)
+    paths = find_logs(opts.path)
+    if len(paths) != 1:
+        return fail(f"{opts.path}: expected one log, found {len(paths)}")
+    old = read_log(paths[0], data=False)
+    if old.attrs.get("msev_version") != __version__:
+        print(
+            f"msev: warning: the log was written by msev {old.attrs.get('msev_version')}, "
+            f"this is {__version__}; results may differ",
+            file=sys.stderr,
+        )
+    try:
+        config = validate(old.config)
+    except ConfigError as exc:
+        return fail(f"{paths[0]}: stored {exc}")
+    out = Path(opts.out) if opts.out else paths[0].parent.with_name(paths[0].parent.name + "-rerun")
+    overrides = list(old.attrs.get("overrides", []))
+    path, status, error = execute(config, out, sys.stderr.isatty(), overrides)
+    print(f"msev: wrote {path} ({status}{': ' + error if error else ''})", file=sys.stderr)
+    return 0 if status == "complete" else 1
+
+
+# --------------------------------------------------------------------------------------------

@@ -1,0 +1,84 @@
+"""The end of a sweep: the summary of failed jobs, and what is left when a sweep stops early."""
+
+from __future__ import annotations
+
+import sys
+
+from hydra.experimental.callback import Callback
+
+from ..errors import MsevError
+
+__all__ = ["LAUNCHER_MODULES", "SweepSummary", "sweep_failures", "sweep_stopped"]
+
+#: Set by :class:`SweepSummary` and read by ``msev run``: the sweep directory, and whether a job
+#: of the last sweep failed.
+state = {"sweep_failed": False, "sweep_dir": None}
+
+
+def sweep_failures(paths):
+    """(path, error) of every log of ``paths`` that is not complete."""
+    from ..log import read_log
+
+    failures = []
+    for path in paths:
+        try:
+            entry = read_log(path, data=False)
+        except MsevError as exc:
+            failures.append((path, str(exc)))
+            continue
+        if not entry.complete:
+            failures.append((path, entry.attrs.get("error", "failed")))
+    return failures
+
+
+def _print_failures(sweep_dir):
+    """Print the failed jobs below ``sweep_dir``; return (number of logs, number failed)."""
+    from ..log import find_logs
+
+    try:
+        logs = find_logs(sweep_dir)
+    except MsevError:
+        return 0, 0
+    failures = sweep_failures(logs)
+    if failures:
+        print(f"msev: {len(failures)} job(s) of the sweep failed:", file=sys.stderr)
+        for path, error in failures:
+            print(f"  {path}: {error}", file=sys.stderr)
+    return len(logs), len(failures)
+
+
+class SweepSummary(Callback):
+    """Hydra callback: after a sweep, print a summary of the failed jobs and flag the exit code.
+
+    It reads the logs of the sweep directory, so it works with every launcher (jobs in other
+    processes included). It also notes the sweep directory for :func:`sweep_stopped`.
+    """
+
+    def on_multirun_start(self, config, **kwargs):
+        state["sweep_dir"] = str(config.hydra.sweep.dir)
+
+    def on_multirun_end(self, config, **kwargs):
+        _, failed = _print_failures(config.hydra.sweep.dir)
+        if failed:
+            state["sweep_failed"] = True
+
+
+# Launchers whose machinery raises when a job's process dies (SIGKILL, out of memory, a cancelled
+# cluster job): the exception ends the whole sweep, and is reported by _sweep_stopped.
+LAUNCHER_MODULES = ("joblib", "loky", "submitit", "concurrent.futures")
+
+
+def sweep_stopped(reason, n_jobs):
+    """Report a sweep that stopped before its end: the reason, the failures, what is left to run."""
+    print(f"msev: the sweep stopped: {reason}", file=sys.stderr)
+    sweep_dir = state.get("sweep_dir")
+    if sweep_dir is None:
+        return
+    logs, failed = _print_failures(sweep_dir)
+    missing = max(n_jobs - logs, 0)
+    print(
+        f"msev: {logs - failed} of {n_jobs} job(s) complete, {failed} failed, {missing} without a "
+        f"log; to run only those left: the same command with hydra.sweep.dir={sweep_dir} "
+        "resume=true",
+        file=sys.stderr,
+    )
