@@ -33,12 +33,23 @@ def test_cases_share_the_noise_realisation():
     np.testing.assert_array_equal(
         adaptive.arrays["y"][: first_du + 1], open_loop.arrays["y"][: first_du + 1]
     )
-    # each purpose has its own stream; adding one does not change another
-    np.testing.assert_array_equal(
-        stream(7, "measurement").standard_normal(5), stream(7, "measurement").standard_normal(5)
-    )
-    other = stream(7, "plant").standard_normal(5)
-    assert not np.allclose(stream(7, "measurement").standard_normal(5), other)
+
+
+def test_adding_a_random_stream_changes_no_other_stream():
+    # turbulence adds the "turbulence" stream; the measurement noise of every case, which comes
+    # from its own stream, must stay the same number for number
+    base = ["trajectory=short", "samples=40", "cases=[open_loop,adaptive]", "seed=3"]
+    calm = run(config(*base))
+    gusty = run(config(*base, "disturbance=dryden"))
+    for c, g in zip(calm.cases, gusty.cases, strict=True):
+        noise_calm = c.arrays["y"] - c.arrays["tracking_error"]
+        noise_gusty = g.arrays["y"] - g.arrays["tracking_error"]
+        np.testing.assert_allclose(noise_gusty, noise_calm, rtol=0, atol=1e-12)
+        # the turbulence did change the flight, so the comparison means something
+        assert np.max(np.abs(g.arrays["tracking_error"] - c.arrays["tracking_error"])) > 1e-3
+    # and the noise is the measurement stream's, scaled by its standard deviation
+    expected = np.sqrt(50.0) * stream(3, "measurement").standard_normal(40)
+    np.testing.assert_allclose(noise_calm, expected, rtol=0, atol=1e-12)
 
 
 def test_open_loop_output_is_the_plant_response_to_noise_and_excitation():

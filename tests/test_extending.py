@@ -1,0 +1,77 @@
+"""docs/extending.md: its two worked examples, applied as written to a copy of msev, run."""
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from msev_cli.log import read_log
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def extended(tmp_path_factory):
+    """A copy of msev with the diffs of docs/extending.md applied: its directory."""
+    top = tmp_path_factory.mktemp("extended")
+    ignore = shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc")
+    shutil.copytree(ROOT / "msev_cli", top / "msev_cli", ignore=ignore)
+    shutil.copytree(ROOT / "conf", top / "conf", ignore=ignore)
+    (top / "msev_cli" / "conf").symlink_to(top / "conf", target_is_directory=True)
+    text = (ROOT / "docs" / "extending.md").read_text(encoding="utf-8")
+    diffs = re.findall(r"```diff\n(.*?)```", text, flags=re.S)
+    assert len(diffs) == 2, "the page shows one diff per worked example"
+    for diff in diffs:
+        subprocess.run(["git", "apply", "--whitespace=nowarn", "-"], input=diff, text=True,
+                       cwd=top, check=True, capture_output=True)  # fmt: skip
+    return top
+
+
+def _msev(top, *args):
+    env = {**os.environ, "PYTHONPATH": str(top), "HYDRA_FULL_ERROR": "0"}
+    return subprocess.run([sys.executable, "-m", "msev_cli", *args], cwd=top, env=env,
+                          capture_output=True, text=True, timeout=600)  # fmt: skip
+
+
+def test_the_documented_law_and_plant_run_through_msev_run(extended):
+    proc = _msev(extended, "run", "plant=armax_switch", "cases=[adaptive,fixed,proportional]",
+                 "samples=400", "plant.switch_at=200", "hydra.run.dir=out")  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    log = read_log(extended / "out" / "log.h5")
+    assert log.complete and log.attrs["plant_kind"] == "armax_switch"
+    assert log.cases == ["adaptive", "fixed", "proportional"]
+    prop, adaptive = log.case("proportional"), log.case("adaptive")
+    # the model-free law logs the loop's datasets and the plant's, nothing of a model
+    assert {"y", "u_dev", "du", "tracking_error", "u"} == set(prop)
+    assert {"theta", "gain", "xhat", "eps", "time_constant"} <= set(adaptive)
+    # its law is the documented one, du = -kp y with the default kp, bounded by du_max
+    assert log.config["controller"]["proportional"]["kp"] == 0.2
+    du_max = log.config["controller"]["du_max"]
+    assert (prop["du"] == np.clip(-0.2 * prop["y"], -du_max, du_max)).all()
+    assert log.group_attrs["cases/proportional"]["events_du_clips"] > 0
+    # the plant switches where it is told: the fixed case holds the first model
+    fixed = log.case("fixed")
+    assert log["cases/fixed/theta"][-1][:2].tolist() == [-1.5, 0.7]
+    assert fixed["tracking_error"].shape == (400,)
+
+
+def test_the_documented_law_refuses_a_bad_gain_in_one_line(extended):
+    proc = _msev(extended, "run", "plant=armax", "controller.proportional.kp=abc",
+                 "hydra.run.dir=bad")  # fmt: skip
+    assert proc.returncode != 0
+    assert proc.stderr.strip() == (
+        "msev: invalid config: controller.proportional.kp='abc': must be a finite number"
+    )
+    assert not (extended / "bad").exists()
+
+
+def test_the_unextended_msev_has_neither_example():
+    from msev_cli import controllers, plant
+
+    assert "proportional" not in controllers.case_names()
+    assert "armax_switch" not in plant.KINDS
