@@ -205,7 +205,7 @@ def run(config, progress=False):
                 K,
                 lambda purpose: stream(seed, purpose),
                 config["noise"]["var"],
-                du_max=config["controller"]["du_max"],
+                du_max=controllers.settings(name, config)["du_max"],
                 excitation_std=plant.excitation_std,
                 max_error=config["max_error"],
                 T=config["T"],

@@ -32,3 +32,17 @@ def run_cli(*args, cwd=None, timeout=300, env=None):
 @pytest.fixture
 def cfg_factory():
     return config
+
+
+@pytest.fixture(scope="session")
+def compose():
+    """``compose(*overrides)``: the composed and validated configuration (a plain dict), as
+    ``msev run`` would run it."""
+    return config
+
+
+@pytest.fixture(scope="session")
+def msev():
+    """``msev(*args, cwd=..., env=...)``: run the ``msev`` command in a subprocess; returns the
+    CompletedProcess (text mode)."""
+    return run_cli

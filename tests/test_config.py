@@ -5,8 +5,8 @@ from importlib.resources import files
 import pytest
 
 from msev_cli.cli import compose_config
-from msev_cli.schema import validate
 from msev_cli.errors import ConfigError
+from msev_cli.schema import validate
 
 from .conftest import run_cli
 

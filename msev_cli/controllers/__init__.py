@@ -4,12 +4,18 @@ Every law implements :class:`~msev_cli.controllers.base.Controller` and declares
 :class:`~msev_cli.controllers.base.Law` record (:mod:`msev_cli.controllers.registry`):
 
 - :mod:`~msev_cli.controllers.msev`: the MSEV law (3b), cases ``adaptive``, ``fixed`` and
-  ``open_loop``, on :mod:`~msev_cli.controllers.self_tuning`, the estimator and predictor that
-  every model-based law shares.
+  ``open_loop``;
+- :mod:`~msev_cli.controllers.lqg`: certainty-equivalence LQG, ``lqg`` and ``lqg_fixed``;
+- :mod:`~msev_cli.controllers.gmv`: generalized minimum variance, ``gmv`` and ``gmv_fixed``, and
+  minimum variance, ``mv``;
+- :mod:`~msev_cli.controllers.pid`: a PID on the output error, ``pid``.
+
+The model-based laws share :mod:`~msev_cli.controllers.self_tuning`: the estimator of eq. (12),
+the predictor of eqs. (4)-(8), and the choice of the state the gain acts on.
 """
 
 from .base import Case, Controller, Dataset, Law
-from .registry import case, case_names, make_controller, validate
+from .registry import case, case_names, make_controller, settings, validate
 
 __all__ = [
     "Case",
@@ -19,5 +25,6 @@ __all__ = [
     "case",
     "case_names",
     "make_controller",
+    "settings",
     "validate",
 ]

@@ -12,7 +12,12 @@ import numpy as np
 
 from ..validators import as_float
 from .base import Case, Law
-from .self_tuning import SelfTuningController, estimator_options, validate_cost
+from .self_tuning import (
+    SelfTuningController,
+    estimator_options,
+    validate_cost,
+    validate_estimation,
+)
 
 __all__ = ["LAW", "MSEVController", "msev_gain"]
 
@@ -82,7 +87,9 @@ class MSEVController(SelfTuningController):
         self.denominator_min = denominator_min
 
     def gain(self, phi, psi, gamma):
-        gain, denom = msev_gain(phi, psi, self._W, self._S, self._U)
+        # acting on z(k) = E{x(k+1) | Y(k)} − Ψu(k), the minimiser of (2b) has Φ replaced by I
+        gain, denom = msev_gain(np.eye(self.order) if self.current else phi, psi, self._W,
+                                self._S, self._U)  # fmt: skip
         guarded = self.denominator_min is not None and not denom > self.denominator_min
         if guarded:
             gain = np.zeros(self.order)
@@ -90,7 +97,7 @@ class MSEVController(SelfTuningController):
 
 
 def _validate(section, order):
-    out = validate_cost(section, order)
+    out = {**validate_cost(section, order), **validate_estimation(section)}
     value = section.get("denominator_min")
     out["denominator_min"] = None if value is None else as_float("controller.denominator_min",
                                                                  value)  # fmt: skip
@@ -108,7 +115,8 @@ def _build(case, config, theta_prior):
         ctrl["U"],
         denominator_min=ctrl.get("denominator_min"),
         theta0=theta0,
-        project_d=ctrl.get("project_d", True),
+        project_d=ctrl["project_d"],
+        state_estimate=ctrl["state_estimate"],
         **case.options,
         **estimator_options(model),
     )
@@ -116,7 +124,7 @@ def _build(case, config, theta_prior):
 
 LAW = Law(
     name="msev",
-    keys=("W", "S", "U", "project_d", "denominator_min"),
+    keys=("W", "S", "U", "project_d", "state_estimate", "denominator_min"),
     validate=_validate,
     cases=(
         Case("adaptive", True, {"adapt": True, "feedback": True},

@@ -3,8 +3,14 @@
 At every step k (Fig. 1): the pseudolinear regression of eq. (12) updates Θ̂ (unless the case
 holds its model); eqs. (5) and (8) give the observer canonical form (Φ̂, Ψ̂, Γ̂) of Θ̂, with D̂
 projected onto the stable polynomials first; the law computes its gain for that model; the
-correction is Δu(k) = gain · x̂(k), x̂(k) = E{x(k) | Y(k−1)} of eq. (3a); after the input is
-applied the predictor advances x̂ with y(k) and u(k).
+correction is Δu(k) = gain · s(k); after the input is applied the predictor advances x̂ with y(k)
+and u(k). The state s(k) the gain acts on is set by ``controller.state_estimate``, the same for
+every model-based case of a run:
+
+- ``predicted`` (the paper's, eq. 3a): s(k) = x̂(k) = E{x(k) | Y(k−1)}; the law does not use y(k);
+- ``current``: s(k) = z(k) = Φ̂x̂(k) + Γ̂ε(k), ε(k) = y(k) − Hx̂(k), so that
+  E{x(k+1) | Y(k)} = z(k) + Ψ̂u(k): the law uses y(k) through the innovation, the information
+  pattern of the standard MV, GMV and LQG laws (../shared/reference/baselines.md, §1).
 
 A law subclasses :class:`SelfTuningController` and implements :meth:`~SelfTuningController.gain`.
 The model and the gain are rebuilt only when Θ̂ changes, so that a case that holds its model
@@ -13,13 +19,27 @@ builds them once.
 
 from __future__ import annotations
 
+import numpy as np
+
+from ..errors import ConfigError
 from ..estimation import PseudoLinearRegression
 from ..innovations import StatePredictor, observer_form, split_theta, stabilize_polynomial
 from ..plant.time_constants import armax_time_constant
-from ..validators import as_bool, as_float, as_float_list, is_number
+from ..validators import as_bool, as_choice, as_float, as_float_list, is_number
 from .base import Controller, Dataset
 
-__all__ = ["DATASETS", "SelfTuningController", "estimator_options", "validate_cost"]
+__all__ = [
+    "DATASETS",
+    "STATE_ESTIMATES",
+    "SelfTuningController",
+    "estimator_options",
+    "stage_cost",
+    "validate_cost",
+    "validate_estimation",
+]
+
+#: The states a self-tuning law can act on (``controller.state_estimate``).
+STATE_ESTIMATES = ("predicted", "current")
 
 #: What every self-tuning case logs per case.
 DATASETS = (
@@ -53,13 +73,11 @@ def _weight(key, value, n, pattern):
 
 
 def validate_cost(section, order):
-    """The weights of the stage cost (2b) and the D projection, from the ``controller`` section.
+    """The weights of the stage cost (2b), from the ``controller`` section.
 
     Returns ``W`` (the diagonal, length n; a scalar w means diag{w, 0, …, 0}, eq. 32), ``S``
-    (length n; a scalar s means s·[1, …, 1]ᵀ, eq. 33), ``U`` > 0 and ``project_d``.
+    (length n; a scalar s means s·[1, …, 1]ᵀ, eq. 33) and ``U`` > 0.
     """
-    from ..errors import ConfigError
-
     W = _weight("controller.W", section.get("W"), order, "diag-first")
     if min(W) < 0:
         raise ConfigError("controller.W", W, "must be non-negative (W >= 0)")
@@ -67,8 +85,34 @@ def validate_cost(section, order):
         "W": W,
         "S": _weight("controller.S", section.get("S"), order, "ones"),
         "U": as_float("controller.U", section.get("U"), low=0.0, low_open=True),
-        "project_d": as_bool("controller.project_d", section.get("project_d", True)),
     }
+
+
+def validate_estimation(section):
+    """The settings every self-tuning law shares: ``project_d`` (project D̂ onto stable
+    polynomials, default true) and ``state_estimate`` (``predicted``, the default, or
+    ``current``)."""
+    return {
+        "project_d": as_bool("controller.project_d", section.get("project_d", True)),
+        "state_estimate": as_choice(
+            "controller.state_estimate", section.get("state_estimate", "predicted"),
+            STATE_ESTIMATES,
+        ),
+    }  # fmt: skip
+
+
+def stage_cost(phi, psi, W, S, U):
+    """The stage cost (2b) in terms of x(k) and u(k): ``(Q, N, R)``.
+
+    With x(k+1) = Φx(k) + Ψu(k) + Γe(k), E{x(k+1)ᵀWx(k+1) + 2x(k+1)ᵀSu(k) + u(k)ᵀUu(k)} is
+    xᵀQx + 2xᵀNu + uᵀRu + const with Q = ΦᵀWΦ, N = Φᵀ(WΨ + S), R = ΨᵀWΨ + 2ΨᵀS + U
+    (../shared/reference/baselines.md, §1). One input: Ψ and S are (n,) vectors, R a scalar.
+    """
+    psi2, s2 = psi.reshape(-1, 1), np.asarray(S, dtype=float).reshape(-1, 1)
+    Q = phi.T @ W @ phi
+    N = phi.T @ (W @ psi2 + s2)
+    R = psi2.T @ W @ psi2 + 2.0 * psi2.T @ s2 + U
+    return Q, N, R
 
 
 class SelfTuningController(Controller):
@@ -89,6 +133,8 @@ class SelfTuningController(Controller):
     project_d : bool
         Project D̂ onto stable polynomials before the predictor uses it (counted as
         ``d_projections``).
+    state_estimate : {"predicted", "current"}
+        The state the gain acts on: x̂(k) (eq. 3a) or z(k) = Φ̂x̂(k) + Γ̂ε(k) (see the module).
     **estimator
         ``p0``, ``forgetting``, ``residual``, ``max_trace``, ``reset_trace`` for
         :class:`~msev_cli.estimation.PseudoLinearRegression`.
@@ -97,10 +143,11 @@ class SelfTuningController(Controller):
     datasets = DATASETS
 
     def __init__(self, name, order, theta0=None, adapt=True, feedback=True, project_d=True,
-                 **estimator):  # fmt: skip
+                 state_estimate="predicted", **estimator):  # fmt: skip
         self.name = name
         self.order = int(order)
         self.adapt, self.feedback, self.project_d = adapt, feedback, project_d
+        self.current = state_estimate == "current"
         self.estimator = PseudoLinearRegression(self.order, theta0=theta0, **estimator)
         self.predictor = StatePredictor(self.order)
         self._counts = {"d_projections": 0}
@@ -108,8 +155,10 @@ class SelfTuningController(Controller):
         self._model_key = None  # the Θ that self._model was built from
 
     def gain(self, phi, psi, gamma):
-        """The law's gain for the model (Φ, Ψ, Γ): ``(gain (n,), flags)``, where ``flags`` maps
-        the name of each safeguard the law has to whether it acted (counted in the log)."""
+        """The law's gain for the model (Φ, Ψ, Γ), acting on x̂(k) or, with
+        ``state_estimate="current"`` (:attr:`current`), on z(k): ``(gain (n,), flags)``, where
+        ``flags`` maps the name of each safeguard the law has to whether it acted (counted in
+        the log as ``events_<name>``)."""
         raise NotImplementedError
 
     def _law(self, theta):
@@ -133,6 +182,8 @@ class SelfTuningController(Controller):
         for event, happened in flags.items():
             self._counts[event] = self._counts.get(event, 0) + int(happened)
         xhat = self.predictor.xhat.copy()
+        if self.current:  # z(k) = Φx̂(k) + Γ(y(k) − Hx̂(k))
+            xhat = phi @ xhat + gamma * (y - xhat[0])
         du = float(gain @ xhat) if self.feedback else 0.0
         self._last = (phi, psi, gamma, y, eps, gain, xhat)
         return du

@@ -1,6 +1,14 @@
 # @package controller
-# The settings of each registered control law that has its own sub-section of `controller`
-# (msev_cli/controllers/registry.py). A law's keys live here once; the presets of the
-# `controller` group (aerosonde, paper) may override them. The MSEV weights (W, S, U, ...) are
-# the presets' own keys. docs/extending.md shows a new law added here.
-{}
+# The settings of the registered control laws (msev_cli/controllers/registry.py) other than the
+# MSEV weights W, S, U of eq. (2b), which the presets of the `controller` group hold (aerosonde,
+# paper) and which LQG shares. The presets may override anything here. docs/config.md explains
+# every key; docs/extending.md shows a new law added to this file.
+state_estimate: predicted  # what every model-based law acts on: predicted = x-hat(k) = E{x(k)|Y(k-1)}
+                           # (eq. 3a, the paper's); current = also y(k), through the innovation
+gmv:
+  lam: 0.1             # lambda of GMV, E{y(k+1)^2 + lambda u(k)^2}; the case mv has lambda = 0
+pid:
+  kp: 0.01             # proportional gain [input/output]: rad per m on the aircraft
+  ki: 0.001            # integral gain [input/(output s)]
+  kd: 0.01             # derivative gain [input s/output]
+case_overrides: {}     # per case, values of its law's keys for that case only (tuned presets)

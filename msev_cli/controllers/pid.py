@@ -1,0 +1,87 @@
+"""A PID on the output error with fixed gains and anti-windup: the conventional baseline, case
+``pid``.
+
+The error is the measured output deviation e(k) = y(k) (the output minus its reference, plus
+noise). With T the sampling period,
+
+    Δu(k) = −(kp e(k) + I(k) + kd (e(k) − e(k−1)) / T),   I(k) = I(k−1) + ki T e(k),
+
+the derivative being 0 at the first step. The sign makes a positive plant gain (a positive b₁; on
+the aircraft, δE down makes Z grow) a negative feedback. Anti-windup at the input bound
+(``controller.du_max``, conditional integration): the integral is not advanced at a step where
+the correction it would give lies beyond the bound in the direction the error pushes it, so the
+integral cannot wind up while the bound holds (Åström & Hägglund, *Advanced PID Control*, 2006,
+§3.5). Model-free: the case logs the loop's datasets only.
+"""
+
+from __future__ import annotations
+
+from ..validators import as_float, as_mapping
+from .base import Case, Controller, Law
+
+__all__ = ["LAW", "PIDController"]
+
+
+class PIDController(Controller):
+    """PID on the output error (see the module).
+
+    Parameters
+    ----------
+    name : str
+    kp, ki, kd : float
+        Proportional [input/output], integral [input/(output s)] and derivative
+        [input s/output] gains, ≥ 0.
+    T : float
+        Sampling period [s].
+    du_max : float or None
+        The bound on |Δu| that the loop applies; the integral stops winding up against it.
+    """
+
+    def __init__(self, name, kp, ki, kd, T, du_max=None):
+        self.name = name
+        self.kp, self.ki, self.kd, self.T = float(kp), float(ki), float(kd), float(T)
+        self.du_max = du_max
+        self._integral = 0.0
+        self._previous = None
+        self._clamps = 0
+
+    def control(self, y):
+        e = float(y)
+        derivative = 0.0 if self._previous is None else (e - self._previous) / self.T
+        self._previous = e
+        integral = self._integral + self.ki * self.T * e
+        du = -(self.kp * e + integral + self.kd * derivative)
+        # conditional integration: hold the integral where it would push beyond the bound
+        winding = self.du_max is not None and abs(du) > self.du_max and du * e < 0.0
+        if winding:
+            self._clamps += 1
+            du = -(self.kp * e + self._integral + self.kd * derivative)
+        else:
+            self._integral = integral
+        return du
+
+    def commit(self, u):
+        pass
+
+    def events(self):
+        return {"integrator_clamps": self._clamps}
+
+
+def _validate(section, order):
+    pid = as_mapping("controller.pid", section.get("pid"))
+    gains = {k: as_float(f"controller.pid.{k}", pid.get(k), low=0.0) for k in ("kp", "ki", "kd")}
+    return {"pid": gains}
+
+
+def _build(case, config, theta_prior):
+    ctrl = config["controller"]
+    return PIDController(case.name, **ctrl["pid"], T=config["T"], du_max=ctrl["du_max"])
+
+
+LAW = Law(
+    name="pid",
+    keys=("pid",),
+    validate=_validate,
+    cases=(Case("pid", False, {}, "PID on the output error, fixed gains, anti-windup"),),
+    build=_build,
+)
