@@ -9,7 +9,8 @@ worktree) and with the working tree, then compares every dataset and every attri
 
 Both sides use the same virtual environment (same numpy, scipy, numba) and a cold cache of their
 own. The root attributes ``msev_version`` and ``plant_kind`` (new in issue 11) are allowed to
-differ or to be new. The ``/config`` dataset is compared as data: every key of the old
+differ or to be new, and so is every case's ``step_seconds`` (the controller's wall time per step,
+which no two runs share). The ``/config`` dataset is compared as data: every key of the old
 configuration must keep its value; keys that the new code adds are listed. Anything else that
 differs is printed and makes the script exit 1.
 
@@ -39,6 +40,8 @@ SCENARIOS = {
     "sweep": ["-m", "trajectory=short", "horizon=2,4", "model.order=2,4"],
 }
 ALLOWED_ATTRS = {"msev_version", "plant_kind"}
+#: Attributes of any group that may be new or differ: the controller's wall time per step.
+TIMING_ATTRS = {"step_seconds"}
 
 
 def run_side(src, out, python=sys.executable):
@@ -125,6 +128,8 @@ def compare(before, after):
         for group in sorted(set(oa) | set(na)):
             old, new = oa.get(group, {}), na.get(group, {})
             for key in sorted(set(old) | set(new)):
+                if key in TIMING_ATTRS:
+                    continue
                 if group == "/" and key in ALLOWED_ATTRS:
                     if key in new:
                         notes.add(f"root attribute {key} = {new[key]!r}")

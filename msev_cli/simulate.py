@@ -11,6 +11,7 @@ datasets that the controller declares, and takes everything plant-specific from 
 
 from __future__ import annotations
 
+import time
 import traceback
 import zlib
 from dataclasses import dataclass, field
@@ -57,6 +58,8 @@ class CaseResult:
     reason: str = ""
     metrics: dict = field(default_factory=dict)
     units: dict = field(default_factory=dict)
+    #: wall time of the controller per step (control and commit), seconds; not reproducible
+    step_seconds: float = float("nan")
 
 
 def _resolve_units(units, plant):
@@ -118,6 +121,8 @@ def run_case(
         arr[d.name] = np.full(d.allocate_shape(K, n), np.nan)
     clips = 0
     status, failed_step, reason = "complete", -1, ""
+    spent, steps = 0.0, 0
+    clock = time.perf_counter
     for k in tqdm(range(K), desc=controller.name, disable=not progress, leave=False):
         try:
             y_true = plant.output(k)
@@ -128,14 +133,19 @@ def run_case(
                     k, f"|tracking error| {abs(y_true):.4g} exceeds max_error {max_error:g}"
                 )
             y = y_true + e_m[k]
+            start = clock()
             du = controller.control(y)
+            spent += clock() - start
             if not np.isfinite(du):
                 raise SimulationFailure(k, "non-finite control correction")
             if du_max is not None and abs(du) > du_max:
                 du = float(np.clip(du, -du_max, du_max))
                 clips += 1
             u = plant.apply(k, du + excitation[k])
+            start = clock()
             controller.commit(u)
+            spent += clock() - start
+            steps += 1
         except SimulationFailure as exc:
             status, failed_step, reason = "failed", exc.step, exc.reason
             break
@@ -150,6 +160,7 @@ def run_case(
     arr.update(controller.finish(arr, T))
     events = {**controller.events(), "du_clips": clips}
     result = CaseResult(controller.name, arr, events, status, failed_step, reason)
+    result.step_seconds = spent / steps if steps else float("nan")
     result.metrics = case_metrics(arr["tracking_error"], arr["du"], arr.get("saturated", None))
     plant.finish_case(arr, result.metrics)
     units = {**dict(LOOP_DATASETS), **{d.name: d.units for d in controller.datasets}}
@@ -231,6 +242,7 @@ def log_contents(result: RunResult):
             "status": case.status,
             "failed_step": case.failed_step,
             "reason": case.reason,
+            "step_seconds": float(case.step_seconds),
             **{f"events_{k}": int(v) for k, v in case.events.items()},
         }
     for path, value in result.groups.items():
