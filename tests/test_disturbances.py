@@ -25,6 +25,8 @@ from omegaconf import OmegaConf
 from scipy import integrate, signal
 
 from msev_cli import disturbances as d
+from msev_cli.disturbances.filters import PAPER_POLES
+from msev_cli.disturbances.settings import DRYDEN_VARIANTS
 from msev_cli.errors import ConfigError, SimulationFailure
 
 CONF = Path(__file__).resolve().parents[1] / "conf" / "disturbance"
@@ -40,6 +42,32 @@ SEED = 20240601
 
 
 # --- helpers ------------------------------------------------------------------------------------
+
+
+def stationary_variance(A, B, C, intensity=1.0):
+    """Stationary output variance C P Cᵀ, A P + P Aᵀ + q B Bᵀ = 0 (continuous Lyapunov, SciPy)."""
+    A, B, C = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (A, B, C))
+    P = scipy.linalg.solve_continuous_lyapunov(A, -intensity * B @ B.T)
+    return float((C @ P @ C.T)[0, 0])
+
+
+def discrete_stationary_variance(Ad, G, C):
+    """Stationary output variance C P Cᵀ, P = A_d P A_dᵀ + G Gᵀ (discrete Lyapunov, SciPy)."""
+    P = scipy.linalg.solve_discrete_lyapunov(np.asarray(Ad), np.asarray(G) @ np.asarray(G).T)
+    return float((np.asarray(C) @ P @ np.asarray(C).T)[0, 0])
+
+
+def filter_psd(system, omega, intensity=1.0):
+    """One-sided output spectrum (q/π)|H(jω)|² of a SISO filter driven by white noise of intensity q.
+
+    Same convention as :func:`msev_cli.disturbances.dryden_psd`: ∫₀^∞ Φ(ω) dω is the output variance.
+    """
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (system.A, system.B, system.C, system.D))
+    omega = np.asarray(omega, dtype=float)
+    jw = 1j * omega.reshape(-1, 1, 1)
+    X = np.linalg.solve(jw * np.eye(A.shape[0]) - A, np.broadcast_to(B, (jw.shape[0],) + B.shape))
+    H = (C @ X)[:, 0, 0] + D[0, 0]
+    return intensity / math.pi * np.abs(H.reshape(omega.shape)) ** 2
 
 
 def rel_std_of_variance_estimate(system, intensity, T, N):
@@ -138,7 +166,7 @@ def model_filters(name):
 def test_eq35_check_values_dc_gain_std_and_time_constants():
     G = d.paper_filter("rad/s")
     dc = (G.C @ np.linalg.solve(-G.A, G.B))[0, 0]
-    std = math.sqrt(d.stationary_variance(G.A, G.B, G.C, intensity=1.0))
+    std = math.sqrt(stationary_variance(G.A, G.B, G.C, intensity=1.0))
     tc = np.sort(-1.0 / np.linalg.eigvals(G.A).real)
     assert dc == pytest.approx(22.642, abs=5e-4)
     assert std == pytest.approx(0.5684, abs=5e-5)
@@ -152,12 +180,12 @@ def test_eq35_in_rad_per_m_is_the_spatial_filter_converted_with_the_airspeed(air
     Gs = d.paper_filter("rad/s")  # the same numbers read as s (per metre here)
     Gt = d.paper_filter("rad/m", airspeed)
     poles = np.sort(-np.linalg.eigvals(Gt.A).real)
-    assert poles == pytest.approx(np.sort([-p * airspeed for p in d.PAPER_POLES]), rel=1e-9)
+    assert poles == pytest.approx(np.sort([-p * airspeed for p in PAPER_POLES]), rel=1e-9)
     # ω = ΩV and Φ(ω) = Φ(Ω)/V: |G_t(jω)|² = |G(jω/V)|²/V
     w = np.geomspace(1e-4, 10, 50)
-    assert d.filter_psd(Gt, w) == pytest.approx(d.filter_psd(Gs, w / airspeed) / airspeed, rel=1e-9)
+    assert filter_psd(Gt, w) == pytest.approx(filter_psd(Gs, w / airspeed) / airspeed, rel=1e-9)
     # so the variance, a property of the air mass, does not depend on V
-    assert d.stationary_variance(Gt.A, Gt.B, Gt.C) == pytest.approx(0.5683663**2, rel=1e-6)
+    assert stationary_variance(Gt.A, Gt.B, Gt.C) == pytest.approx(0.5683663**2, rel=1e-6)
     # ERRATA numbers: the corners 0.001-0.02 rad/m become 0.025-0.5 rad/s at 25 m/s
     if airspeed == 25.0:
         assert poles[0] == pytest.approx(0.025) and poles[-1] == pytest.approx(0.525)
@@ -168,9 +196,9 @@ def test_eq35_unit_and_airspeed_are_required():
         d.paper_filter("rad/m")
     with pytest.raises(ValueError, match="frequency_unit"):
         d.paper_filter("Hz")
-    assert d.stationary_variance(
-        *(getattr(d.paper_filter("rad/s", gain=2.0), m) for m in "ABC")
-    ) == (pytest.approx(4 * 0.5683663**2, rel=1e-6))
+    assert stationary_variance(*(getattr(d.paper_filter("rad/s", gain=2.0), m) for m in "ABC")) == (
+        pytest.approx(4 * 0.5683663**2, rel=1e-6)
+    )
 
 
 # --- MIL-F-8785C scales and spectra ---------------------------------------------------------------
@@ -192,12 +220,12 @@ def test_low_altitude_scales_follow_mil_f_8785c_in_feet():
         d.low_altitude_scales(1001 * FT, W20)
 
 
-@pytest.mark.parametrize("variant", d.DRYDEN_VARIANTS)
+@pytest.mark.parametrize("variant", DRYDEN_VARIANTS)
 def test_dryden_filters_have_exactly_the_dryden_spectrum(variant):
     w = np.geomspace(1e-4, 1e2, 200)
     psd = d.dryden_psd(w, H, V, W20, variant)
     for i, Hf in enumerate(d.dryden_filters(H, V, W20, variant)):
-        assert d.filter_psd(Hf, w, math.pi) == pytest.approx(psd[i], rel=1e-10)
+        assert filter_psd(Hf, w, math.pi) == pytest.approx(psd[i], rel=1e-10)
     # the two variants differ in their L convention, not in the translational spectra
     assert psd == pytest.approx(d.dryden_psd(w, H, V, W20, "mil-f-8785c"), rel=1e-12)
 
@@ -213,13 +241,13 @@ def test_analytic_spectra_integrate_to_sigma_squared(psd):
 
 def test_lyapunov_variances_dryden_exact_von_karman_fit_slightly_low():
     sigma2 = np.square(d.low_altitude_scales(H, W20).sigma)
-    for variant in d.DRYDEN_VARIANTS:
+    for variant in DRYDEN_VARIANTS:
         dry = [
-            d.stationary_variance(f.A, f.B, f.C, math.pi)
+            stationary_variance(f.A, f.B, f.C, math.pi)
             for f in d.dryden_filters(H, V, W20, variant)
         ]
         assert dry == pytest.approx(sigma2, rel=1e-10)
-    vk = [d.stationary_variance(f.A, f.B, f.C, math.pi) for f in d.von_karman_filters(H, V, W20)]
+    vk = [stationary_variance(f.A, f.B, f.C, math.pi) for f in d.von_karman_filters(H, V, W20)]
     # the fit rolls off as ω⁻² instead of ω⁻⁵ᐟ³: 3.1 % (u) and 3.8 % (v, w) of σ² missing
     assert np.array(vk) / sigma2 == pytest.approx([0.96871, 0.96234, 0.96234], abs=1e-5)
     assert np.all(np.abs(np.array(vk) / sigma2 - 1) < 0.05)
@@ -232,7 +260,7 @@ def test_von_karman_rational_fit_is_within_1_db_of_the_analytic_spectrum():
     for i, limit in enumerate((32.0, 48.0, 48.0)):
         x = np.geomspace(1e-3, limit, 2000) * (1 - 1e-12)  # LΩ
         w = x / L[i] * V
-        db = 10 * np.log10(d.filter_psd(filters[i], w, math.pi) / d.von_karman_psd(w, H, V, W20)[i])
+        db = 10 * np.log10(filter_psd(filters[i], w, math.pi) / d.von_karman_psd(w, H, V, W20)[i])
         assert np.max(np.abs(db)) < 1.0
         assert np.max(np.abs(db[x < 1])) < 0.07
         worst.append(np.max(np.abs(db)))
@@ -261,8 +289,8 @@ def test_discrete_variance_equals_continuous_variance_for_any_period(Ts):
             # the transition of Van Loan's block exponential is expm(A T) to ~1e-10 of its norm
             E = scipy.linalg.expm(np.asarray(f.A) * Ts)
             assert np.max(np.abs(Ad - E)) <= 1e-9 * np.max(np.abs(E))
-            assert d.discrete_stationary_variance(Ad, G, C) == pytest.approx(
-                d.stationary_variance(f.A, f.B, f.C, q), rel=1e-8
+            assert discrete_stationary_variance(Ad, G, C) == pytest.approx(
+                stationary_variance(f.A, f.B, f.C, q), rel=1e-8
             )
 
 
@@ -288,7 +316,7 @@ def test_simulated_variance_matches_lyapunov_within_5_percent(realisations, name
     y = realisations[name]
     filters, q = model_filters(name)
     for i, f in enumerate(filters):
-        target = d.stationary_variance(f.A, f.B, f.C, q)
+        target = stationary_variance(f.A, f.B, f.C, q)
         # 2**20 samples of 0.5 s (146 h of flight): the estimate's own std is <= 1.25 % (u of the
         # paper filter, whose slowest pole is 40 s at 25 m/s, is the worst at ~1.1 %)
         assert rel_std_of_variance_estimate(f, q, T, len(y)) <= 0.0125
