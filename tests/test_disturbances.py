@@ -14,6 +14,7 @@ tolerance, so a pass is not luck and a failure is not noise.
 
 from __future__ import annotations
 
+import copy
 import math
 import warnings
 from pathlib import Path
@@ -25,9 +26,11 @@ from omegaconf import OmegaConf
 from scipy import integrate, signal
 
 from msev_cli import disturbances as d
+from msev_cli.cli import compose_config
 from msev_cli.disturbances.filters import PAPER_POLES
 from msev_cli.disturbances.settings import DRYDEN_VARIANTS
 from msev_cli.errors import ConfigError, SimulationFailure
+from msev_cli.schema import validate as validate_run
 
 CONF = Path(__file__).resolve().parents[1] / "conf" / "disturbance"
 FT = 0.3048
@@ -130,8 +133,15 @@ def welch_band_ratios(y, T, target, w_lo, n_bands=8, nperseg=4096):
     )
 
 
+@pytest.fixture(scope="module")
+def composed():
+    """The default run configuration, composed as the CLI does (a plain dict)."""
+    return compose_config([])
+
+
 def section(kind, **kw):
-    return {"kind": kind, **kw}
+    """The validated (normalised) section, as the run passes it to ``make_turbulence``."""
+    return d.validate({"kind": kind, **kw})
 
 
 @pytest.fixture(scope="module")
@@ -429,7 +439,7 @@ def test_sample_is_the_same_as_repeated_steps():
 def test_same_seed_gives_the_identical_sequence(kind):
     seqs = []
     for seed in (7, 7, 8):
-        turb = d.make_turbulence({"kind": kind}, T, np.random.default_rng(seed))
+        turb = d.make_turbulence(section(kind), T, np.random.default_rng(seed))
         # V and h cross their 0.05 m/s and 0.5 m grids: re-discretisation is part of the sequence
         seqs.append(np.array([turb.step(V + 0.01 * k, H + 0.1 * k) for k in range(40)]))
     assert np.array_equal(seqs[0], seqs[1])
@@ -493,20 +503,25 @@ def test_altitude_outside_the_low_altitude_model():
         ([1, 2], "disturbance"),
     ],
 )
-def test_bad_config_raises_config_error_naming_the_key(sec, key):
+def test_bad_config_raises_config_error_naming_the_key(sec, key, composed):
     with pytest.raises(ConfigError) as info:
         d.validate(sec)
     assert info.value.key == key
-    with pytest.raises(ConfigError):
-        d.make_turbulence(sec, T, np.random.default_rng(0))
+    # make_turbulence trusts the validated section: the run stops at its validation, before any
+    # work, with the same key
+    cfg = copy.deepcopy(composed)
+    cfg["disturbance"] = sec
+    with pytest.raises(ConfigError) as info:
+        validate_run(cfg)
+    assert info.value.key == key
 
 
 @pytest.mark.parametrize("kind", d.KINDS)
 def test_config_group_files_hold_the_defaults(kind):
     sec = OmegaConf.to_container(OmegaConf.load(CONF / f"{kind}.yaml"))
     assert sec == {"kind": kind, **d.DEFAULTS[kind]}
-    d.validate(sec)
-    d.validate(OmegaConf.create(sec))  # DictConfig/ListConfig are accepted too
+    assert d.validate(sec) == sec  # the files hold the normalised section
+    assert d.validate(OmegaConf.create(sec)) == sec  # DictConfig/ListConfig are accepted too
     turb = d.make_turbulence(OmegaConf.create(sec), T, np.random.default_rng(0))
     assert (turb is None) == (kind == "none")
     if turb is not None:

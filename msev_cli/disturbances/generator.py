@@ -22,7 +22,7 @@ import numpy as np
 from ..errors import SimulationFailure
 from .discretization import discretize, psd_factor, stationary_covariance
 from .filters import MIL_INTENSITY, PAPER_INTENSITY, dryden_abc, paper_abc, von_karman_abc
-from .settings import AXES, validate
+from .settings import AXES
 from .spectra import LOW_ALTITUDE_RANGE
 
 __all__ = ["Turbulence", "make_turbulence"]
@@ -221,12 +221,14 @@ def _propagate(Ad, x0, U, block=32):
 
 
 def make_turbulence(section: Mapping | None, T: float, rng: np.random.Generator):
-    """Build the turbulence generator of a ``disturbance`` section.
+    """Build the turbulence generator of a validated ``disturbance`` section.
 
     Parameters
     ----------
     section : Mapping or None
-        The ``disturbance`` config section; None means ``kind: none``.
+        The section as returned by :func:`~msev_cli.disturbances.settings.validate`: ``kind`` and
+        every key of that kind. It is not validated again (the run's configuration was validated
+        before any work); None means ``kind: none``.
     T : float
         Sampling period, s.
     rng : numpy.random.Generator
@@ -237,8 +239,7 @@ def make_turbulence(section: Mapping | None, T: float, rng: np.random.Generator)
     Turbulence or None
         None for ``kind: none``.
     """
-    section = validate(section)
-    kind = section["kind"]
+    kind = "none" if section is None else section["kind"]
     if kind == "none":
         return None
     if kind == "paper":
