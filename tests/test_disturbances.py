@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import copy
 import math
+import subprocess
+import sys
 import warnings
 from pathlib import Path
 
@@ -526,3 +528,56 @@ def test_config_group_files_hold_the_defaults(kind):
     assert (turb is None) == (kind == "none")
     if turb is not None:
         assert turb.step(V, H).shape == (3,)
+
+
+def test_validate_returns_the_normalised_section_and_is_idempotent():
+    sec = d.validate({"kind": "dryden", "W20": 15, "axes": ["w", "u"]})
+    assert sec == {
+        "kind": "dryden",
+        "W20": 15.0,
+        "variant": "mil-f-8785c",
+        "high_altitude": "clamp",
+        "axes": ["u", "w"],
+    }
+    assert isinstance(sec["W20"], float)
+    assert d.validate(sec) == sec
+    assert d.validate(None) == {"kind": "none"}
+    assert d.validate({"kind": "paper", "gain": 2}) == {
+        "kind": "paper",
+        "frequency_unit": "rad/m",
+        "gain": 2.0,
+        "axes": ["u", "v", "w"],
+    }
+
+
+# --- the package ------------------------------------------------------------------------------------
+
+
+def test_public_api_resolves_and_lists_only_public_names():
+    assert sorted(d.__all__) == sorted(set(d.__all__)) == dir(d)
+    for name in d.__all__:
+        assert not name.startswith("_")
+        assert getattr(d, name) is not None
+    with pytest.raises(AttributeError):
+        d.no_such_name  # noqa: B018
+
+
+def test_validation_loads_no_scipy_and_no_model_module():
+    code = (
+        "import sys\n"
+        "from msev_cli.disturbances import validate\n"
+        "validate({'kind': 'dryden'})\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] == 'scipy'\n"
+        "             or m.startswith('msev_cli.disturbances.')))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "['msev_cli.disturbances.settings']"
+
+
+@pytest.mark.parametrize(
+    "module", ["settings", "spectra", "filters", "discretization", "generator", "__init__"]
+)
+def test_each_module_imports_first_in_a_fresh_interpreter(module):
+    # no import cycle: every module of the package can be the first one imported
+    name = "msev_cli.disturbances" + ("" if module == "__init__" else f".{module}")
+    subprocess.run([sys.executable, "-c", f"import {name}"], check=True)
