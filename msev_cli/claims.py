@@ -1,15 +1,31 @@
-"""The paper's claims (§4 of the paper, issue 5 §9), measured over many seeds.
+"""The paper's claims, measured over held-out seeds against thresholds written down beforehand.
 
-``python -m msev_cli.claims`` (``make check-claims``) runs the default experiment for
-``--seeds`` seeds without and with the paper's turbulence and checks:
+``python -m msev_cli.claims`` (``make check-claims``) runs the default experiment with every
+controller's tuned weights on the held-out seeds :data:`HELD_OUT` (tuning uses seeds 0–4), and
+the non-minimum-phase test plant ``plant=armax_nmp``, and checks:
 
-1. the adaptive RMS tracking error is below the fixed one in at least :data:`MOST` of the seeds,
-   and on average by at least :data:`MARGIN` (relative);
-2. both are below the open loop's in every seed;
-3. the ARMAX time constant follows the linearised one: the median over samples (after the first
-   :data:`msev_cli.metrics.BURN_IN` of the run) of |ln(τ_ARMAX / τ_lin)| is below ln 2 (within a factor of 2);
-4. with ``disturbance=paper`` every adaptive case completes, and its mean RMS error is at most
-   :data:`TURBULENCE_FACTOR` times the mean without turbulence.
+1. **Adaptive against fixed, both tuned** (§4 of the paper, Figs. 9–12): the adaptive RMS tracking
+   error is below the fixed one in at least :data:`MOST` of the seeds, and on average lower by at
+   least :data:`MARGIN` (relative).
+2. Both are below the open loop's in every seed.
+3. **Time constants** (Fig. 14): the ARMAX time constant follows the linearised one: the median
+   over samples (after the first :data:`msev_cli.metrics.BURN_IN` of the run) of
+   |ln(τ_ARMAX / τ_lin)| is below ln 2 (within a factor of 2).
+4. **Turbulence** (Figs. 15–17): with ``disturbance=paper`` every adaptive case completes, and its
+   mean RMS error is at most :data:`TURBULENCE_FACTOR` times the mean without turbulence.
+5. **Cost** (the introduction: MSEV is LQG's analogue "at a much lower computational cost"): the
+   LQG/MSEV ratio of the controller's wall time per step (``step_seconds``, estimator included)
+   of the adaptive cases is at least :data:`COST_RATIO`.
+6. **"Some performance loss"** against LQG: the mean RMS tracking error of ``lqg`` is at most that
+   of ``adaptive`` (MSEV loses, it does not win), and MSEV's loss is below :data:`LOSS_LIMIT`
+   (relative: "some", not "much").
+7. **Non-minimum phase** (the introduction: GMV self-tuners need a stable inverse), on
+   ``plant=armax_nmp`` over the same seeds: MV diverges in every seed, and so does GMV with
+   λ = :data:`NMP_SMALL_LAMBDA` (below the known-parameter stability limit λ = 0.0265 of this
+   plant); MSEV with W = diag(1, 0.1) (not HᵀH), U = 0.1 completes in every seed with a bounded
+   input (RMS input over the second half of the run at most :data:`NMP_INPUT_RMS`, in units of
+   the innovation's standard deviation); LQG with the same weights completes in every seed. GMV
+   with the prototype's λ = 0.1, which is above that limit, is reported as measured.
 
 Everything goes through :func:`msev_cli.simulate.run` with plain configurations; nothing here
 touches Hydra beyond composing the configuration.
@@ -26,85 +42,118 @@ MOST = 0.8
 MARGIN = 0.10
 TC_LOG_RATIO = float(np.log(2.0))
 TURBULENCE_FACTOR = 2.0
+COST_RATIO = 2.0
+LOSS_LIMIT = 0.5
+NMP_SMALL_LAMBDA = 0.01
+NMP_INPUT_RMS = 10.0
+HELD_OUT = range(100, 110)
+
+#: The experiment on the non-minimum-phase plant: Example A with the reference prototype's weights.
+NMP = ["plant=armax_nmp", "controller.du_max=null", "controller.W=[1,0.1]", "controller.S=0",
+       "controller.U=0.1", "controller.case_overrides={}"]  # fmt: skip
+
 __all__ = ["check", "measure"]
 
 
 def measure(seeds, overrides=(), progress=False):
-    """RMS tracking errors of every case of the runs, per seed, and the adaptive case's
-    time-constant agreement, as a dict of arrays (the cases are those the runs logged)."""
+    """Every case's results per seed: ``{case: {"rms": array, "status": list, "agreement": array,
+    "step_seconds": array, "rms_input_late": array}}`` (the cases are those the runs logged)."""
     from .cli.compose import compose_config
     from .schema import validate
     from .simulate import run
 
-    rms = {}
-    agreement = []
-    status = {}
+    out = {}
     for seed in seeds:
         cfg = validate(compose_config([*overrides, f"seed={seed}", "progress=false"]))
-        result = run(cfg, progress=progress)
-        for case in result.cases:
-            rms.setdefault(case.name, []).append(case.metrics["rms_tracking_error"])
-            status.setdefault(case.name, []).append(case.status)
-            if case.name == "adaptive":
-                agreement.append(case.metrics.get("time_constant_agreement", np.nan))
-    out = {k: np.array(v) for k, v in rms.items()}
-    out["agreement"] = np.array(agreement)
-    out["status"] = status
-    return out
+        for case in run(cfg, progress=progress).cases:
+            row = out.setdefault(case.name, {k: [] for k in
+                                             ("rms", "status", "agreement", "step_seconds",
+                                              "rms_input_late")})  # fmt: skip
+            row["rms"].append(case.metrics["rms_tracking_error"])
+            row["status"].append(case.status)
+            row["agreement"].append(case.metrics.get("time_constant_agreement", np.nan))
+            row["step_seconds"].append(case.step_seconds)
+            u = case.arrays["u_dev"]
+            row["rms_input_late"].append(float(np.sqrt(np.mean(u[len(u) // 2 :] ** 2))))
+    return {name: {k: (v if k == "status" else np.array(v, dtype=float)) for k, v in row.items()}
+            for name, row in out.items()}  # fmt: skip
 
 
-def check(seeds=range(10), progress=False, stream=sys.stdout):
-    """Measure and check the four claims; print a report and return True when all hold."""
-    calm = measure(seeds, progress=progress)
-    gusty = measure(seeds, ["disturbance=paper", "cases=[adaptive]"], progress=progress)
-    a, f, o = calm["adaptive"], calm["fixed"], calm["open_loop"]
-    results = []
-    frac = float(np.mean(a < f))
-    gain = float(1 - np.mean(a) / np.mean(f))
-    results.append(
-        (
-            "adaptive < fixed",
-            frac >= MOST and gain >= MARGIN,
-            f"in {frac:.0%} of seeds (need {MOST:.0%}); mean {np.mean(a):.2f} vs "
-            f"{np.mean(f):.2f} m, {gain:.0%} lower (need {MARGIN:.0%})",
-        )
-    )
+def _claims(calm, gusty, nmp, nmp_prototype):
+    a, f, o = (calm[c]["rms"] for c in ("adaptive", "fixed", "open_loop"))
+    frac, gain = float(np.mean(a < f)), float(1 - np.mean(a) / np.mean(f))
+    yield ("adaptive < fixed, both tuned", frac >= MOST and gain >= MARGIN,
+           f"in {frac:.0%} of seeds (need {MOST:.0%}); mean {np.mean(a):.3g} vs {np.mean(f):.3g} m, "
+           f"{gain:.0%} lower (need {MARGIN:.0%})")  # fmt: skip
     both = bool(np.all(a < o) and np.all(f < o))
-    results.append(
-        ("both < open loop", both, f"open loop mean {np.nanmean(o):.1f} m, in every seed: {both}")
-    )
-    med = float(np.nanmedian(calm["agreement"]))
-    results.append(
-        (
-            "time constants agree",
-            med < TC_LOG_RATIO,
-            f"median |ln(tau_ARMAX/tau_lin)| = {med:.3f} (need < ln 2 = {TC_LOG_RATIO:.3f}); "
-            f"seeds: {np.round(calm['agreement'], 3).tolist()}",
-        )
-    )
-    ga = gusty["adaptive"]
-    bounded = all(s == "complete" for s in gusty["status"]["adaptive"])
+    yield "both < open loop", both, f"open loop mean {np.nanmean(o):.1f} m, in every seed: {both}"
+    med = float(np.nanmedian(calm["adaptive"]["agreement"]))
+    yield ("time constants agree", med < TC_LOG_RATIO,
+           f"median |ln(tau_ARMAX/tau_lin)| = {med:.3f} (need < ln 2 = {TC_LOG_RATIO:.3f})")
+    ga = gusty["adaptive"]["rms"]
+    bounded = all(s == "complete" for s in gusty["adaptive"]["status"])
     factor = float(np.mean(ga) / np.mean(a))
-    results.append(
-        (
-            "bounded in turbulence",
-            bounded and factor <= TURBULENCE_FACTOR,
-            f"all complete: {bounded}; mean {np.mean(ga):.2f} m = {factor:.2f}x calm "
-            f"(need <= {TURBULENCE_FACTOR})",
-        )
-    )
-    for name, ok, text in results:
+    yield ("bounded in turbulence", bounded and factor <= TURBULENCE_FACTOR,
+           f"all complete: {bounded}; mean {np.mean(ga):.3g} m = {factor:.2f}x calm "
+           f"(need <= {TURBULENCE_FACTOR})")  # fmt: skip
+    ratio = float(np.mean(calm["lqg"]["step_seconds"]) / np.mean(calm["adaptive"]["step_seconds"]))
+    yield ("MSEV is cheaper than LQG", ratio >= COST_RATIO,
+           f"LQG/MSEV wall time per step {ratio:.1f}x (need >= {COST_RATIO:g}); MSEV "
+           f"{np.mean(calm['adaptive']['step_seconds']) * 1e6:.0f} us, LQG "
+           f"{np.mean(calm['lqg']['step_seconds']) * 1e6:.0f} us")  # fmt: skip
+    lq = calm["lqg"]["rms"]
+    loss = float(np.mean(a) / np.mean(lq) - 1)
+    yield ("some performance loss against LQG", 0.0 <= loss < LOSS_LIMIT,
+           f"MSEV mean {np.mean(a):.3g} m against LQG {np.mean(lq):.3g} m: MSEV {loss:+.0%} "
+           f"(need 0 <= loss < {LOSS_LIMIT:.0%}); LQG failed in "
+           f"{sum(s != 'complete' for s in calm['lqg']['status'])} seeds")  # fmt: skip
+
+    def failed(row):
+        return sum(s != "complete" for s in row["status"])
+
+    n = len(nmp["mv"]["status"])
+    yield ("NMP: MV diverges", failed(nmp["mv"]) == n, f"failed in {failed(nmp['mv'])}/{n} seeds")
+    yield (f"NMP: GMV with lambda = {NMP_SMALL_LAMBDA} diverges", failed(nmp["gmv"]) == n,
+           f"failed in {failed(nmp['gmv'])}/{n} seeds")  # fmt: skip
+    late = nmp["adaptive"]["rms_input_late"]
+    ok = failed(nmp["adaptive"]) == 0 and bool(np.all(late <= NMP_INPUT_RMS))
+    yield ("NMP: MSEV (W not H'H) completes with a bounded input", ok,
+           f"failed in {failed(nmp['adaptive'])}/{n} seeds; RMS input over the second half "
+           f"at most {np.nanmax(late):.3g} (need <= {NMP_INPUT_RMS:g})")  # fmt: skip
+    yield ("NMP: LQG completes", failed(nmp["lqg"]) == 0,
+           f"failed in {failed(nmp['lqg'])}/{n} seeds")
+    proto = failed(nmp_prototype["gmv"])
+    yield ("NMP: GMV with the prototype's lambda = 0.1 diverges", proto == n,
+           f"failed in {proto}/{n} seeds (lambda = 0.1 is above this plant's limit 0.0265)")
+
+
+def results(seeds=HELD_OUT, progress=False):
+    """Measure every claim: a list of ``(name, holds, text)``."""
+    calm = measure(seeds, ["cases=[adaptive,fixed,open_loop,lqg]"], progress)
+    gusty = measure(seeds, ["disturbance=paper", "cases=[adaptive]"], progress)
+    nmp = measure(seeds, [*NMP, f"controller.gmv.lam={NMP_SMALL_LAMBDA}",
+                          "cases=[mv,gmv,adaptive,lqg]"], progress)  # fmt: skip
+    prototype = measure(seeds, [*NMP, "controller.gmv.lam=0.1", "cases=[gmv]"], progress)
+    return list(_claims(calm, gusty, nmp, prototype))
+
+
+def check(seeds=HELD_OUT, progress=False, stream=sys.stdout):
+    """Measure the claims, print one line each; return True when all hold."""
+    found = results(seeds, progress)
+    for name, ok, text in found:
         print(f"{'PASS' if ok else 'FAIL'}  {name}: {text}", file=stream)
-    return all(ok for _, ok, _ in results)
+    return all(ok for _, ok, _ in found)
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(
-        prog="python -m msev_cli.claims", description="Measure the paper's claims over seeds."
+        prog="python -m msev_cli.claims",
+        description="Measure the paper's claims over held-out seeds (100, 101, ...).",
     )
     parser.add_argument("--seeds", type=int, default=10, help="number of seeds (default 10)")
     opts = parser.parse_args(argv)
-    return 0 if check(range(opts.seeds), progress=sys.stderr.isatty()) else 1
+    seeds = range(HELD_OUT.start, HELD_OUT.start + opts.seeds)
+    return 0 if check(seeds, progress=sys.stderr.isatty()) else 1
 
 
 if __name__ == "__main__":  # pragma: no cover

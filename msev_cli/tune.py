@@ -130,11 +130,23 @@ def _suggest(trial, space):
             for name, (scale, low, high) in space.items()}  # fmt: skip
 
 
+def _quiet():
+    """Optuna's own logging off (msev prints its summary), and no warning that heartbeats are
+    an experimental feature of Optuna 5."""
+    import warnings
+
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
+
+
 def _storage(url):
     """The RDB storage of ``url``, with heartbeats: the trials of a killed process are marked
     failed when the study is next used, so that a resumed study does not count them."""
     import optuna
 
+    _quiet()
     return optuna.storages.RDBStorage(url, heartbeat_interval=10, grace_period=30)
 
 
@@ -148,7 +160,7 @@ def _worker(case_name, config, seeds, n_trials, url, worker):
     """One process of a parallel study: ``n_trials`` trials."""
     import optuna
 
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    _quiet()
     _, space = _space(case_name)
     sampler = optuna.samplers.TPESampler(seed=worker)
     study = optuna.load_study(study_name=case_name, storage=_storage(url), sampler=sampler)
@@ -193,7 +205,7 @@ def tune(case_name, config, *, trials=40, seeds=range(5), jobs=2, storage, progr
 
     import optuna
 
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    _quiet()
     _space(case_name)
     seeds = [int(s) for s in seeds]
     study = optuna.create_study(study_name=case_name, storage=_storage(storage),
@@ -203,8 +215,10 @@ def tune(case_name, config, *, trials=40, seeds=range(5), jobs=2, storage, progr
         study.enqueue_trial(default_params(case_name, config), user_attrs={"default": True})
     start = time.perf_counter()
     remaining = trials - len(_complete(study))
-    if remaining > 0:
-        workers = max(1, min(int(jobs), remaining))
+    workers = max(1, min(int(jobs), remaining))
+    if remaining > 0 and workers == 1:  # in this process: no worker to start
+        _worker(case_name, config, seeds, remaining, storage, 0)
+    elif remaining > 0:
         shares = [remaining // workers + (w < remaining % workers) for w in range(workers)]
         with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
             futures = [pool.submit(_worker, case_name, config, seeds, n, storage, w)

@@ -6,7 +6,8 @@ This package is the only part of msev that touches Hydra's global state:
   any work (also used by :mod:`msev_cli.claims`, the benchmarks and the tests);
 - :mod:`~msev_cli.cli.run`: ``msev run`` (the Hydra application) and ``msev rerun``;
 - :mod:`~msev_cli.cli.sweep`: the summary at the end of a sweep, and what is left when it stops;
-- :mod:`~msev_cli.cli.report`: ``msev report``.
+- :mod:`~msev_cli.cli.report`: ``msev report``;
+- :mod:`~msev_cli.cli.tune`: ``msev tune``.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from ..errors import MsevError  # noqa: E402
 from .compose import compose_config  # noqa: E402
 from .report import cmd_report  # noqa: E402
 from .run import cmd_rerun, cmd_run, fail  # noqa: E402
+from .tune import cmd_tune  # noqa: E402
 
 __all__ = ["compose_config", "console_main", "main"]
 
@@ -37,6 +39,7 @@ commands:
   run [-m] [KEY=VALUE ...]   simulate and write runs/<timestamp>/log.h5 (a Hydra app; -m sweeps)
   report PATH [--out DIR]    turn logs (a log.h5, a run dir, or a sweep dir) into tables and figures
   rerun PATH [--out DIR]     repeat a logged run exactly from the config stored in its log
+  tune CASE... [KEY=VALUE]   tune the weights of cases with Optuna, the same budget for each
 
 examples:
   msev run                                   # the paper's default experiment
@@ -44,7 +47,7 @@ examples:
   msev run -m horizon=2,4,20 model.order=2,3,4
   msev report runs/
 
-Run 'msev run --help', 'msev report --help' or 'msev rerun --help' for more."""
+Run 'msev run --help', 'msev report --help', 'msev rerun --help' or 'msev tune --help' for more."""
 
 
 def main(argv=None):
@@ -57,7 +60,7 @@ def main(argv=None):
         print(f"msev {__version__}")
         return 0
     command, rest = argv[0], argv[1:]
-    commands = {"run": cmd_run, "report": cmd_report, "rerun": cmd_rerun}
+    commands = {"run": cmd_run, "report": cmd_report, "rerun": cmd_rerun, "tune": cmd_tune}
     if command not in commands:
         return fail(f"unknown command {command!r}; commands: {', '.join(commands)} (msev --help)")
     try:

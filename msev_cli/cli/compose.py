@@ -135,7 +135,16 @@ def _is_group(key):
     return (files(CONFIG_MODULE) / key.lstrip("+~")).is_dir()
 
 
-def _job_configs(jobs):
+#: Hydra settings that change what a job's composition finds, so the up-front check uses them too.
+COMPOSITION_KEYS = ("hydra.searchpath",)
+
+
+def _composition_settings(args):
+    """The ``hydra.searchpath=...`` overrides of ``args`` (a user's own config directory)."""
+    return [a for a in args if a.split("=", 1)[0].lstrip("+") in COMPOSITION_KEYS]
+
+
+def _job_configs(jobs, settings=()):
     """Yield (overrides, plain config or exception) for every job, composing as little as possible.
 
     Hydra composes in about 0.2 s. Jobs that differ only in plain values (``seed=3``, not a group
@@ -158,7 +167,7 @@ def _job_configs(jobs):
             for overrides in jobs:
                 try:
                     parsed = parser.parse_overrides(overrides)
-                    structural = [
+                    structural = [*settings] + [
                         o.input_line for o in parsed if o.is_delete() or _is_group(o.key_or_group)
                     ]
                     base_key = tuple(structural)
@@ -196,7 +205,7 @@ def prevalidate(args):
         return f"invalid override: {first_line(exc)}"
     if problem:
         return problem
-    for overrides, cfg in _job_configs(jobs):
+    for overrides, cfg in _job_configs(jobs, _composition_settings(args)):
         if isinstance(cfg, ConfigError):
             return str(cfg)
         if isinstance(cfg, Exception):
