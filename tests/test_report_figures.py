@@ -10,7 +10,8 @@ from scipy import stats
 
 from msev_cli.log import read_log
 from msev_cli.report import figures as F
-from msev_cli.report.sweep import jobs_table, sweep_figures
+from msev_cli.report.sweep_factors import jobs_table
+from msev_cli.report.sweep_figures import sweep_figures
 from msev_cli.report.tables import Run
 
 from .synthetic_logs import aircraft_log, armax_log
@@ -250,7 +251,8 @@ def test_sweep_panels_do_not_magnify_differences_far_below_the_metric():
     # the open loop against N in a real sweep: 7.53836 m and 7.53824 m
     import pandas as pd
 
-    from msev_cli.report.sweep import MIN_SPAN, Pivot, _against, _heatmap
+    from msev_cli.report.sweep_aggregation import Pivot
+    from msev_cli.report.sweep_figures import MIN_SPAN, _against, _heatmap
 
     index = pd.Index([2, 4], name="horizon")
     flat = pd.DataFrame({2: [7.53836, 7.53824], 4: [7.53836, 7.53824]}, index=index)

@@ -12,7 +12,8 @@ import pytest
 from scipy import stats
 
 from msev_cli.log import read_log
-from msev_cli.report.sweep import ci95, jobs_table, parse_overrides, pivots, summary_table
+from msev_cli.report.sweep_aggregation import ci95, pivots, summary_table
+from msev_cli.report.sweep_factors import jobs_table, parse_overrides
 from msev_cli.report.tables import (
     Run,
     case_table,
@@ -262,9 +263,9 @@ def test_a_factor_that_repeats_another_does_not_split_the_pivots(tmp_path):
     [([], ""), ([3], "3"), ([0, 1, 2], "0-2"), ([7, 0, 1, 2, 5, 8], "0-2 5 7-8"), ([1, 3], "1 3")],
 )
 def test_seed_ranges_lists_runs_of_consecutive_seeds(seeds, text):
-    from msev_cli.report.sweep import seed_ranges
+    from msev_cli.report.sweep_aggregation import _seed_ranges
 
-    assert seed_ranges(seeds) == text
+    assert _seed_ranges(seeds) == text
 
 
 @pytest.mark.parametrize(
@@ -274,6 +275,6 @@ def test_seed_ranges_lists_runs_of_consecutive_seeds(seeds, text):
      (1234.5, 0.6, "1234 ± 0.6")],
 )  # fmt: skip
 def test_mean_and_ci_text_hides_round_off_below_the_shown_digits(mean, ci, text):
-    from msev_cli.report.sweep import _pm
+    from msev_cli.report.sweep_aggregation import _pm
 
     assert _pm(mean, ci) == text

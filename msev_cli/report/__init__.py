@@ -6,9 +6,24 @@ HDF5 logs only (it never re-simulates). See ``docs/report.md``.
     from msev_cli.report import report
     report("runs/paper")                      # writes runs/paper/report/, returns 0
 
-The figure functions (:mod:`msev_cli.report.figures`) return matplotlib Figures, and the table
-functions (:mod:`msev_cli.report.tables`, :mod:`msev_cli.report.sweep`) return DataFrames, for use on
-their own.
+The figure functions (:mod:`msev_cli.report.figures`, :mod:`msev_cli.report.sweep_figures`) return
+matplotlib Figures, and the table functions (:mod:`msev_cli.report.tables`,
+:mod:`msev_cli.report.sweep_factors`, :mod:`msev_cli.report.sweep_aggregation`) return DataFrames,
+for use on their own.
+
+The modules, one concern each:
+
+- :mod:`~msev_cli.report.log_values`: values read out of one log (config keys, model order, the
+  metrics of a case);
+- :mod:`~msev_cli.report.figures`: the paper's figures 3–17 and the choice of the log each is drawn
+  from;
+- :mod:`~msev_cli.report.tables`: the per-case tables and the CSV / Markdown / LaTeX writers;
+- :mod:`~msev_cli.report.sweep_factors`: a sweep's factors (from the jobs' overrides) and its jobs
+  table;
+- :mod:`~msev_cli.report.sweep_aggregation`: means and confidence intervals over seeds, the
+  summary and the N × n pivots;
+- :mod:`~msev_cli.report.sweep_figures`: the metric-against-factor figures and heat maps;
+- :mod:`~msev_cli.report.page`: the ``index.html``.
 """
 
 from __future__ import annotations
@@ -203,7 +218,9 @@ def report(path, out=None, formats=("png",), stream=None) -> int:
 
     from .figures import FIGURES, select
     from .page import FigureEntry, write_index
-    from .sweep import jobs_table, pivots, summary_table, sweep_figures
+    from .sweep_aggregation import pivots, summary_table
+    from .sweep_factors import jobs_table
+    from .sweep_figures import sweep_figures
     from .tables import case_table, cases_table
 
     out_dir = Path(out) if out is not None else default_out(root)

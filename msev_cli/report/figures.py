@@ -17,7 +17,7 @@ import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
-from .tables import config_get, disturbance_kind
+from .log_values import config_get, disturbance_kind
 
 __all__ = [
     "DPI",

@@ -15,32 +15,17 @@ import numpy as np
 import pandas as pd
 
 from ..innovations import split_theta
-from ..metrics import case_metrics, time_constant_agreement
+from .log_values import METRICS, case_metric_values
 
 __all__ = [
-    "METRICS",
     "Run",
     "case_table",
     "cases_table",
-    "case_metric_values",
-    "config_get",
-    "disturbance_kind",
     "format_value",
-    "time_constant_agreement_of",
     "to_latex",
     "to_markdown",
     "write_table",
 ]
-
-#: Metric columns of the tables: name -> (label, units key). ``"output"`` and ``"input"`` take the
-#: units of the log's tracking error and input correction; others are literal units.
-METRICS = {
-    "rms_tracking_error": ("RMS tracking error", "output"),
-    "max_tracking_error": ("maximum |tracking error|", "output"),
-    "rms_correction": ("RMS input correction", "input"),
-    "saturation_pct": ("saturation", "%"),
-    "time_constant_agreement": ("time-constant agreement, median |ln(τ_ARMAX/τ_lin)|", "1"),
-}
 
 
 @dataclass
@@ -69,74 +54,10 @@ class Run:
         return "unreadable" if self.log is None else self.log.status
 
 
-# --------------------------------------------------------------------------------------------
-# reading values out of a log
-
-
-def config_get(config, key, default=None):
-    """The value at a dotted ``key`` (``"model.order"``) of a nested config dict."""
-    node = config
-    for part in key.split("."):
-        if not isinstance(node, dict) or part not in node:
-            return default
-        node = node[part]
-    return node
-
-
-def disturbance_kind(log) -> str:
-    """``disturbance.kind`` of a log's config; ``"none"`` when there is no disturbance section."""
-    section = log.config.get("disturbance")
-    if isinstance(section, dict):
-        return str(section.get("kind", "none"))
-    return "none" if section in (None, "none") else str(section)
-
-
 def _last_finite(rows):
     rows = np.asarray(rows, dtype=float)
     ok = np.all(np.isfinite(rows), axis=1)
     return rows[ok][-1] if ok.any() else np.full(rows.shape[1], np.nan)
-
-
-def time_constant_agreement_of(log, name) -> float:
-    """The time-constant agreement of case ``name``: the log's own ``/metrics`` value, or, for a
-    log without it, :func:`msev_cli.metrics.time_constant_agreement` of the case's ARMAX time
-    constants against the linearised model's. NaN when the log has neither history."""
-    stored = log.data.get(f"metrics/{name}/time_constant_agreement")
-    if stored is not None:
-        return _scalar(stored)
-    tau_lin = log.data.get("linearization/time_constant")
-    tau_hat = log.data.get(f"cases/{name}/time_constant")
-    if tau_lin is None or tau_hat is None:
-        return float("nan")
-    m = min(np.size(tau_lin), np.size(tau_hat))
-    return time_constant_agreement(np.asarray(tau_hat)[:m], np.asarray(tau_lin)[:m])
-
-
-def _scalar(value) -> float:
-    """A stored metric as a float; NaN when it is not a single number."""
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        return float("nan")
-    return float(array.reshape(-1)[0]) if array.size == 1 else float("nan")
-
-
-def case_metric_values(log, name) -> dict:
-    """The metrics of case ``name``: those stored under ``/metrics/<name>`` (saturation as a
-    percentage), computed from the case's arrays when the log has none."""
-    stored = {k: _scalar(v) for k, v in log.group(f"metrics/{name}").items()}
-    case = log.case(name)
-    if not stored and "tracking_error" in case and "du" in case:
-        stored = case_metrics(case["tracking_error"], case["du"])
-        stored["saturation_fraction"] = float("nan")  # unknown without the log's own metrics
-    out = {
-        "rms_tracking_error": stored.get("rms_tracking_error", float("nan")),
-        "max_tracking_error": stored.get("max_tracking_error", float("nan")),
-        "rms_correction": stored.get("rms_correction", float("nan")),
-        "saturation_pct": 100.0 * stored.get("saturation_fraction", float("nan")),
-        "time_constant_agreement": time_constant_agreement_of(log, name),
-    }
-    return out
 
 
 def case_table(log):
@@ -152,7 +73,7 @@ def case_table(log):
         Indexed by case name. Columns: ``status``; ``failed_step`` and ``reason`` when a case
         failed; ``rms_tracking_error``, ``max_tracking_error``, ``rms_correction``,
         ``saturation_pct`` (percent of samples with the input at a bound), ``time_constant_agreement``
-        (see :func:`time_constant_agreement_of`, when the log has the time constants); then the last finite
+        (when the log has the time constants); then the last finite
         Θ̂ as ``a1..an, b1..bn, d1..dn``. Metric columns that are NaN for every case are left out.
     """
     rows = []

@@ -1,0 +1,212 @@
+"""The factors of a sweep and its jobs table: one row per job, its factors and its cases' metrics.
+
+The factors of a sweep are the keys of its jobs' overrides (the ``overrides`` root attribute), each
+valued from the job's resolved config (typed; a config group by its ``name`` or ``kind``), plus
+``horizon``, ``model.order`` and ``seed``, which are always columns. ``seed`` is the replicate:
+jobs that differ only in it are averaged (:mod:`~msev_cli.report.sweep_aggregation`). Any other
+factor that varies (``disturbance``, say) splits the pivots and figures into one set per value
+(:func:`varying_factors`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from ..schema import is_hydra_key
+from .log_values import METRICS, case_metric_values, config_get
+
+__all__ = [
+    "HORIZON",
+    "ORDER",
+    "SEED",
+    "cases_of",
+    "factor_columns",
+    "factor_columns_of",
+    "jobs_table",
+    "metrics_of",
+    "parse_overrides",
+    "varying_factors",
+]
+
+HORIZON, ORDER, SEED = "horizon", "model.order", "seed"
+_ALWAYS = (HORIZON, ORDER, SEED)
+_MISSING = object()
+
+
+# --------------------------------------------------------------------------------------------
+# overrides
+
+
+def parse_overrides(overrides) -> dict:
+    """``["+experiment=paper", "horizon=2", "hydra.x=1"]`` → ``{"experiment": "paper",
+    "horizon": "2"}``: keys without their ``+``/``~`` prefix, Hydra's own keys dropped."""
+    if isinstance(overrides, str):
+        overrides = [overrides]
+    out = {}
+    for item in overrides or ():
+        key, sep, value = str(item).partition("=")
+        if not sep:
+            continue
+        if is_hydra_key(key):
+            continue
+        out[key.lstrip("+~")] = value
+    return out
+
+
+def _label_overrides(label):
+    """``"horizon=2,model.order=4"`` (a Hydra job directory name) → its overrides."""
+    last = str(label).replace("\\", "/").rstrip("/").rsplit("/", 1)[-1]
+    return parse_overrides(last.split(","))
+
+
+def _scalar(text):
+    """An override's string as YAML would read it (``"2"`` → 2), or the string itself."""
+    try:
+        value = yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+    return value if isinstance(value, (int, float, str, bool)) or value is None else text
+
+
+def _hashable(value):
+    if isinstance(value, (list, tuple, dict)):
+        return yaml.safe_dump(value, default_flow_style=True).strip()
+    return value
+
+
+def _factor_value(config, key, override=None):
+    """The value of factor ``key`` for a job: its config value (a group by ``name`` or ``kind``),
+    else the override's value, else None."""
+    value = config_get(config, key, _MISSING)
+    if isinstance(value, dict):
+        if override is not None:
+            return _scalar(override)
+        value = value.get("name", value.get("kind", _MISSING))
+    if value is _MISSING:
+        return None if override is None else _scalar(override)
+    return _hashable(value)
+
+
+# --------------------------------------------------------------------------------------------
+# the jobs table
+
+
+def factor_columns(runs) -> list[str]:
+    """The factor columns of a sweep: horizon, model.order, seed, then every other override key
+    (and ``disturbance`` whenever a config has that section)."""
+    keys = set()
+    for run in runs:
+        source = run.log.attrs.get("overrides") if run.log is not None else None
+        keys.update(parse_overrides(source) if source is not None else _label_overrides(run.label))
+        if run.log is not None and "disturbance" in run.log.config:
+            keys.add("disturbance")
+    others = sorted(k for k in keys if k not in _ALWAYS)
+    return [*_ALWAYS, *others]
+
+
+def jobs_table(runs):
+    """One row per job of a sweep.
+
+    Parameters
+    ----------
+    runs : list of msev_cli.report.tables.Run
+
+    Returns
+    -------
+    pandas.DataFrame
+        Indexed by ``run`` (the job's directory). Columns: ``status``, ``error``, the factor
+        columns (see :func:`factor_columns`), then per case of the logs ``<case>.status`` and
+        ``<case>.<metric>`` for the metrics of :data:`~msev_cli.report.log_values.METRICS` that the
+        case has (saturation in percent). An unreadable log is a row with status ``unreadable``,
+        its error, and the factors read from its directory name. ``attrs["factors"]`` holds the
+        factor columns.
+    """
+    factors = factor_columns(runs)
+    rows = []
+    for run in runs:
+        row = {"run": run.label, "status": run.status, "error": run.error or ""}
+        if run.log is None:
+            given = _label_overrides(run.label)
+            row.update({k: _scalar(given[k]) if k in given else None for k in factors})
+            rows.append(row)
+            continue
+        log = run.log
+        given = parse_overrides(log.attrs.get("overrides"))
+        row.update({k: _factor_value(log.config, k, given.get(k)) for k in factors})
+        for case in log.cases:
+            attrs = log.group_attrs.get(f"cases/{case}", {})
+            row[f"{case}.status"] = str(attrs.get("status", "unknown"))
+            for metric, value in case_metric_values(log, case).items():
+                row[f"{case}.{metric}"] = value
+        rows.append(row)
+    whole = {k for k in factors if _all_int(row.get(k) for row in rows)}
+    table = pd.DataFrame(rows).set_index("run")
+    for key in whole:
+        table[key] = pd.array([row.get(key) for row in rows], dtype="Int64")
+    empty = [c for c in table.columns if "." in c and c.split(".", 1)[1] in METRICS]
+    empty = [c for c in empty if table[c].isna().all()]
+    table = table.drop(columns=empty)
+    table.attrs["factors"] = list(factors)
+    return table
+
+
+def _all_int(values):
+    """Whether every value that is not None is an int (not a bool), and there is one."""
+    values = [v for v in values if v is not None]
+    return bool(values) and all(
+        isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) for v in values
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# reading a jobs table
+
+
+def cases_of(jobs) -> list[str]:
+    """The cases that appear in a jobs table, in the order adaptive, fixed, open_loop, others."""
+    found = [c[: -len(".status")] for c in jobs.columns if c.endswith(".status")]
+    known = [c for c in ("adaptive", "fixed", "open_loop") if c in found]
+    return known + sorted(c for c in found if c not in known)
+
+
+def metrics_of(jobs, case) -> list[str]:
+    """The metrics with at least one value for ``case``."""
+    return [m for m in METRICS if f"{case}.{m}" in jobs and jobs[f"{case}.{m}"].notna().any()]
+
+
+def factor_columns_of(jobs) -> list[str]:
+    """The factor columns of a jobs table (recorded by :func:`jobs_table` in ``jobs.attrs``)."""
+    factors = jobs.attrs.get("factors")
+    if factors is None:
+        cases = {c[: -len(".status")] for c in jobs.columns if c.endswith(".status")}
+        factors = [
+            c for c in jobs.columns
+            if c not in ("status", "error") and c.split(".", 1)[0] not in cases
+        ]  # fmt: skip
+    return [c for c in factors if c in jobs.columns]
+
+
+def varying_factors(jobs) -> list[str]:
+    """Factor columns (other than ``seed``) that take more than one value among readable jobs,
+    without those that merely repeat earlier ones (``disturbance.kind`` beside ``disturbance``):
+    a factor is kept only if it splits the jobs further than the factors kept before it."""
+    readable = jobs[jobs["status"] != "unreadable"]
+    strings = readable.astype({k: str for k in factor_columns_of(jobs)})
+    out = []
+    for key in factor_columns_of(jobs):
+        if key == SEED or readable[key].dropna().astype(str).nunique() < 2:
+            continue
+        if key in (HORIZON, ORDER):
+            out.append(key)
+            continue
+        before = [k for k in out if k not in (HORIZON, ORDER)]
+        if before and _combinations(strings, [*before, key]) == _combinations(strings, before):
+            continue
+        out.append(key)
+    return out
+
+
+def _combinations(strings, keys) -> int:
+    return len(strings[keys].drop_duplicates())
