@@ -13,8 +13,8 @@ for use on their own.
 
 The modules, one concern each:
 
-- :mod:`~msev_cli.report.log_values`: values read out of one log (config keys, model order, the
-  metrics of a case);
+- :mod:`~msev_cli.report.log_values`: values read out of one log (config keys, the disturbance, the
+  model order of a case's estimates, the metrics of a case);
 - :mod:`~msev_cli.report.figures`: the paper's figures 3–17 and the choice of the log each is drawn
   from;
 - :mod:`~msev_cli.report.tables`: the per-case tables and the CSV / Markdown / LaTeX writers;
@@ -24,6 +24,10 @@ The modules, one concern each:
   summary and the N × n pivots;
 - :mod:`~msev_cli.report.sweep_figures`: the metric-against-factor figures and heat maps;
 - :mod:`~msev_cli.report.page`: the ``index.html``.
+
+The cases are the ones each log lists (only the paper's figures 9–17 name the paper's ``adaptive``
+and ``fixed`` cases); the plant kind is the log's ``plant_kind`` attribute, and a figure that needs
+the nominal trajectory is drawn from any log that has ``/nominal``.
 """
 
 from __future__ import annotations

@@ -17,17 +17,17 @@ import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
-from .log_values import config_get, disturbance_kind
+from .log_values import config_get, disturbance_kind, model_order
 
 __all__ = [
     "DPI",
     "FIGSIZE",
     "FIGURES",
+    "FIGURES_BY_NUMBER",
     "STYLE",
     "FigureSpec",
     "MissingData",
     "new_figure",
-    "nominal_horizon",
     "select",
     *[f"fig{n:02d}" for n in range(3, 18)],
 ]
@@ -105,7 +105,7 @@ def _need(log, *paths):
     return [np.asarray(log[p], dtype=float) for p in paths]
 
 
-def nominal_horizon(log):
+def _nominal_horizon(log):
     """The horizon N of a log's ``/nominal`` (its ``horizon`` attribute, else the config's)."""
     value = log.group_attrs.get("nominal", {}).get("horizon", log.config.get("horizon"))
     try:
@@ -114,10 +114,19 @@ def nominal_horizon(log):
         return None
 
 
-def is_aircraft(log) -> bool:
-    """Whether the log is an aircraft run (not the linear test plant)."""
-    kind = config_get(log.config, "plant.kind")
-    return kind == "aircraft" or (kind is None and "nominal/x" in log)
+def _has_nominal(log) -> bool:
+    """Whether the log holds a nominal trajectory (``/nominal/x``): an aircraft's, of any plant
+    kind that computes one. What a figure draws is decided by such data, not by the kind."""
+    return "nominal/x" in log
+
+
+#: The symbol of the input correction by plant kind (the log's ``plant_kind``): the elevator of the
+#: aircraft kinds; Δu, the paper's generic input, for the linear test plant and any other kind.
+_INPUT_SYMBOL = {"aircraft": r"$\delta_E$", "jsbsim": r"$\delta_E$"}
+
+
+def _input_symbol(log) -> str:
+    return _INPUT_SYMBOL.get(log.plant_kind, r"$\Delta u$")
 
 
 def _unit_text(log, path, default):
@@ -125,21 +134,12 @@ def _unit_text(log, path, default):
     return "-" if units in ("1", "", None) else str(units)
 
 
-def _order(log, theta=None):
-    """The model order n: the config's, checked against Θ̂ (3n columns) when it is given; from Θ̂
-    alone when the config has none; None when neither says."""
-    n = config_get(log.config, "model.order")
-    if isinstance(n, int) and (theta is None or 3 * n == theta.shape[1]):
-        return int(n)
-    return theta.shape[1] // 3 if theta is not None else None
-
-
 def _samples(n):
     return np.arange(n, dtype=float)
 
 
 def _check_nominal(log, horizon):
-    got = nominal_horizon(log)
+    got = _nominal_horizon(log)
     if got != horizon:
         raise MissingData(f"{log.path}: /nominal has horizon {got}, not {horizon}")
 
@@ -231,8 +231,7 @@ def _correction(log, number, case):
     fig, ax = new_figure(FIGURES_BY_NUMBER[number].caption)
     ax.plot(_samples(du.size), du, label=f"{case}")
     ax.set_xlabel("sample")
-    symbol = r"$\delta_E$" if is_aircraft(log) else r"$\Delta u$"
-    ax.set_ylabel(f"correction {symbol} [{_unit_text(log, path, 'rad')}]")
+    ax.set_ylabel(f"correction {_input_symbol(log)} [{_unit_text(log, path, 'rad')}]")
     return fig
 
 
@@ -265,7 +264,13 @@ def fig13(log):
     """Figure 13: the estimates â₁ … âₙ of the polynomial A (adaptive case), one line each."""
     (theta,) = _need(log, "cases/adaptive/theta")
     theta = np.atleast_2d(theta)
-    n = _order(log, theta)
+    n = model_order(log, theta)
+    if n is None:
+        order = config_get(log.config, "model.order")
+        raise MissingData(
+            f"{log.path}: /cases/adaptive/theta has {theta.shape[1]} columns, "
+            f"not 3n for model.order = {order}"
+        )
     fig, ax = new_figure(FIGURES_BY_NUMBER[13].caption)
     k = _samples(theta.shape[0])
     for i in range(n):
@@ -291,7 +296,7 @@ def fig14(log):
     tau_lin, tau_hat = _need(log, "linearization/time_constant", "cases/adaptive/time_constant")
     tau_lin, tau_hat = _finite_or_nan(tau_lin), _finite_or_nan(tau_hat)
     theta = log.data.get("cases/adaptive/theta")
-    n = _order(log, None if theta is None else np.atleast_2d(theta))
+    n = model_order(log, None if theta is None else np.atleast_2d(theta))
     word = ORDINALS.get(n, f"order-{n}") if n else "estimated"
     caption = FIGURES_BY_NUMBER[14].caption.replace("fourth-order", f"{word}-order")
     fig, ax = new_figure(caption)
@@ -378,10 +383,17 @@ class FigureSpec:
     def missing(self, logs) -> str:
         """The line printed when no log of ``logs`` provides the figure."""
         line = f"fig{self.number:02d} needs {self.needs}"
-        if self.horizon is not None and any(
-            log.config.get("horizon") == self.horizon and not is_aircraft(log) for log in logs
-        ):
-            line += " (an aircraft run: plant=armax runs have no /nominal)"
+        if self.horizon is None:
+            return line
+        # runs of this horizon that flew their cases without a nominal trajectory (their plant
+        # computes none), as opposed to runs that failed before it
+        plain = [log for log in logs if log.cases and not _has_nominal(log)]
+        kinds = sorted(
+            {log.plant_kind or "?" for log in plain if log.config.get("horizon") == self.horizon}
+        )
+        if kinds:
+            runs = ", ".join(f"plant={kind}" for kind in kinds)
+            line += f" (an aircraft run: {runs} runs have no /nominal)"
         return line
 
 
@@ -389,7 +401,7 @@ def _nominal_figure(number, slug, caption, draw, horizon, path):
     """The spec row of a figure of the nominal control for the horizon N = ``horizon``, drawn
     from ``path``: its ``needs`` and ``accepts`` follow from the horizon."""
     return (number, slug, caption, draw, f"a run with horizon={horizon}",
-            lambda log: path in log and nominal_horizon(log) == horizon, None, horizon)  # fmt: skip
+            lambda log: path in log and _nominal_horizon(log) == horizon, None, horizon)  # fmt: skip
 
 
 def _calm(*paths):
@@ -461,14 +473,15 @@ FIGURES_BY_NUMBER = {spec.number: spec for spec in FIGURES}
 
 
 def _rank(log):
-    """Sort key of the logs that can provide a figure: complete runs first, then the aircraft,
-    the paper's N = 4 and n = 4, the paper's turbulence filter, the smallest seed."""
+    """Sort key of the logs that can provide a figure: complete runs first, then runs with a
+    nominal trajectory (the aircraft), the paper's N = 4 and n = 4, the paper's turbulence
+    filter, the smallest seed."""
     order = config_get(log.config, "model.order")
     seed = log.config.get("seed")
     return (
         not log.complete,
-        not is_aircraft(log),
-        nominal_horizon(log) != 4,
+        not _has_nominal(log),
+        _nominal_horizon(log) != 4,
         order != 4,
         disturbance_kind(log) not in ("none", "paper"),
         seed if isinstance(seed, int) else 1 << 62,

@@ -1,5 +1,10 @@
-"""Values read out of one log for the figures and tables: config keys, the disturbance and the
-metrics of a case."""
+"""Values read out of one log for the figures and tables: config keys, the disturbance, the model
+order of a case's Θ̂ and the metrics of a case.
+
+Nothing here knows the case names: a case is whatever the log lists (:attr:`RunLog.cases`), and a
+value that a case did not log (a model-free law has no ``theta`` and no ``time_constant``) is None
+or NaN, never an error.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +12,7 @@ import numpy as np
 
 from ..metrics import case_metrics, time_constant_agreement
 
-__all__ = ["METRICS", "case_metric_values", "config_get", "disturbance_kind"]
+__all__ = ["METRICS", "case_metric_values", "config_get", "disturbance_kind", "model_order"]
 
 #: Metric columns of the tables: name -> (label, units key). ``"output"`` and ``"input"`` take the
 #: units of the log's tracking error and input correction; others are literal units.
@@ -36,6 +41,21 @@ def disturbance_kind(log) -> str:
     if isinstance(section, dict):
         return str(section.get("kind", "none"))
     return "none" if section in (None, "none") else str(section)
+
+
+def model_order(log, theta=None):
+    """The ARMAX model order n of a log: the config's ``model.order``; with ``theta`` (a case's
+    Θ̂, shape (K, 3n)) only when its width is 3n. From the width alone when the config has no
+    order. None when neither tells (no order and no Θ̂, or a Θ̂ that is not 3n wide)."""
+    n = config_get(log.config, "model.order")
+    width = None if theta is None or np.ndim(theta) != 2 else int(np.shape(theta)[1])
+    if theta is not None and width is None:
+        return None
+    if isinstance(n, int) and not isinstance(n, bool) and n > 0:
+        return n if width is None or width == 3 * n else None
+    if width is not None and width > 0 and width % 3 == 0:
+        return width // 3
+    return None
 
 
 def _time_constant_agreement(log, name) -> float:

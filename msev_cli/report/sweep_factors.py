@@ -1,14 +1,20 @@
 """The factors of a sweep and its jobs table: one row per job, its factors and its cases' metrics.
 
-The factors of a sweep are the keys of its jobs' overrides (the ``overrides`` root attribute), each
-valued from the job's resolved config (typed; a config group by its ``name`` or ``kind``), plus
-``horizon``, ``model.order`` and ``seed``, which are always columns. ``seed`` is the replicate:
-jobs that differ only in it are averaged (:mod:`~msev_cli.report.sweep_aggregation`). Any other
-factor that varies (``disturbance``, say) splits the pivots and figures into one set per value
-(:func:`varying_factors`).
+The factors of a sweep are the keys of its jobs' overrides (the ``overrides`` root attribute, parsed
+by Hydra's own override parser), each valued from the job's resolved config (typed; a config group
+by its ``name`` or ``kind``), plus ``horizon``, ``model.order`` and ``seed``, which are always
+columns. ``seed`` is the replicate: jobs that differ only in it are averaged
+(:mod:`~msev_cli.report.sweep_aggregation`). Any other factor that varies (``disturbance``, say)
+splits the pivots and figures into one set per value (:func:`varying_factors`).
+
+The cases are those the logs list (:attr:`msev_cli.log.RunLog.cases`), in the order the logs ran
+them; a case that logs fewer metrics than another (a model-free law has no time-constant agreement)
+simply has fewer columns.
 """
 
 from __future__ import annotations
+
+import functools
 
 import numpy as np
 import pandas as pd
@@ -41,18 +47,46 @@ _MISSING = object()
 
 def parse_overrides(overrides) -> dict:
     """``["+experiment=paper", "horizon=2", "hydra.x=1"]`` → ``{"experiment": "paper",
-    "horizon": "2"}``: keys without their ``+``/``~`` prefix, Hydra's own keys dropped."""
+    "horizon": "2"}``: keys without their ``+``/``++``/``~`` prefix, each with its value's text as
+    given, Hydra's own keys and deletions without a value dropped.
+
+    Each override is parsed by Hydra's override parser; one that it cannot parse (a log written by
+    hand, or by another version) is split at its first ``=`` instead, and one without ``=`` is
+    dropped, so that a stored override never stops a report.
+    """
     if isinstance(overrides, str):
         overrides = [overrides]
     out = {}
     for item in overrides or ():
-        key, sep, value = str(item).partition("=")
-        if not sep:
-            continue
-        if is_hydra_key(key):
-            continue
-        out[key.lstrip("+~")] = value
+        parsed = _parse_override(str(item))
+        if parsed is not None and not is_hydra_key(parsed[0]):
+            out[parsed[0]] = parsed[1]
     return out
+
+
+@functools.cache
+def _parser():
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    return OverridesParser.create()
+
+
+@functools.lru_cache(maxsize=4096)  # a sweep's jobs repeat the same overrides
+def _parse_override(text):
+    """``(key, value text)`` of one override line, or None when it sets nothing."""
+    from hydra.errors import HydraException
+
+    try:
+        (override,) = _parser().parse_overrides([text])
+    except (HydraException, ValueError):
+        key, sep, value = text.partition("=")
+        return (key.lstrip("+~"), value) if sep else None
+    key = override.key_or_group
+    if override.package is not None:
+        key = f"{key}@{override.package}"
+    if override.is_delete() and override.value() is None:
+        return None
+    return key, override.get_value_string()
 
 
 def _label_overrides(label):
@@ -106,6 +140,27 @@ def factor_columns(runs) -> list[str]:
     return [*_ALWAYS, *others]
 
 
+def _merge_case_orders(orders) -> list[str]:
+    """One order of the cases of several logs that keeps each log's own order where they agree:
+    ``[["open_loop"], ["adaptive", "fixed", "open_loop"], ["adaptive", "pid"]]`` →
+    ``["adaptive", "pid", "fixed", "open_loop"]`` — a case new to the list goes right after the
+    case its log ran before it (first if none), or else before the next case its log lists."""
+    out = []
+    for order in orders:
+        for i, case in enumerate(order):
+            if case in out:
+                continue
+            before = [c for c in order[:i] if c in out]
+            after = [c for c in order[i + 1 :] if c in out]
+            if before:
+                out.insert(out.index(before[-1]) + 1, case)
+            elif after:
+                out.insert(out.index(after[0]), case)
+            else:
+                out.append(case)
+    return out
+
+
 def jobs_table(runs):
     """One row per job of a sweep.
 
@@ -120,11 +175,11 @@ def jobs_table(runs):
         columns (see :func:`factor_columns`), then per case of the logs ``<case>.status`` and
         ``<case>.<metric>`` for the metrics of :data:`~msev_cli.report.log_values.METRICS` that the
         case has (saturation in percent). An unreadable log is a row with status ``unreadable``,
-        its error, and the factors read from its directory name. ``attrs["factors"]`` holds the
-        factor columns.
+        its error, and the factors read from its directory name. ``attrs["factors"]`` and
+        ``attrs["cases"]`` hold the factor columns and the cases in the logs' order.
     """
     factors = factor_columns(runs)
-    rows = []
+    rows, orders = [], []
     for run in runs:
         row = {"run": run.label, "status": run.status, "error": run.error or ""}
         if run.log is None:
@@ -135,6 +190,7 @@ def jobs_table(runs):
         log = run.log
         given = parse_overrides(log.attrs.get("overrides"))
         row.update({k: _factor_value(log.config, k, given.get(k)) for k in factors})
+        orders.append(log.cases)
         for case in log.cases:
             attrs = log.group_attrs.get(f"cases/{case}", {})
             row[f"{case}.status"] = str(attrs.get("status", "unknown"))
@@ -149,6 +205,7 @@ def jobs_table(runs):
     empty = [c for c in empty if table[c].isna().all()]
     table = table.drop(columns=empty)
     table.attrs["factors"] = list(factors)
+    table.attrs["cases"] = _merge_case_orders(orders)
     return table
 
 
@@ -165,10 +222,11 @@ def _all_int(values):
 
 
 def cases_of(jobs) -> list[str]:
-    """The cases that appear in a jobs table, in the order adaptive, fixed, open_loop, others."""
+    """The cases of a jobs table, in the order the logs ran them (``jobs.attrs["cases"]``, from
+    :func:`jobs_table`; else the order of their columns)."""
     found = [c[: -len(".status")] for c in jobs.columns if c.endswith(".status")]
-    known = [c for c in ("adaptive", "fixed", "open_loop") if c in found]
-    return known + sorted(c for c in found if c not in known)
+    order = [c for c in jobs.attrs.get("cases", ()) if c in found]
+    return order + [c for c in found if c not in order]
 
 
 def metrics_of(jobs, case) -> list[str]:

@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from ..innovations import split_theta
-from .log_values import METRICS, case_metric_values
+from .log_values import METRICS, case_metric_values, model_order
 
 __all__ = [
     "Run",
@@ -55,13 +55,15 @@ class Run:
 
 
 def _last_finite(rows):
+    """The last row of ``rows`` whose values are all finite; NaN everywhere when there is none."""
     rows = np.asarray(rows, dtype=float)
     ok = np.all(np.isfinite(rows), axis=1)
     return rows[ok][-1] if ok.any() else np.full(rows.shape[1], np.nan)
 
 
 def case_table(log):
-    """One row per case: status, metrics and final parameter estimates [a, b, d].
+    """One row per case of the log (:attr:`~msev_cli.log.RunLog.cases`): status, metrics and final
+    parameter estimates [a, b, d].
 
     Parameters
     ----------
@@ -72,9 +74,12 @@ def case_table(log):
     pandas.DataFrame
         Indexed by case name. Columns: ``status``; ``failed_step`` and ``reason`` when a case
         failed; ``rms_tracking_error``, ``max_tracking_error``, ``rms_correction``,
-        ``saturation_pct`` (percent of samples with the input at a bound), ``time_constant_agreement``
-        (when the log has the time constants); then the last finite
-        Θ̂ as ``a1..an, b1..bn, d1..dn``. Metric columns that are NaN for every case are left out.
+        ``saturation_pct`` (percent of samples with the input at a bound),
+        ``time_constant_agreement`` (when the log has the time constants or the stored metric);
+        then the last finite Θ̂ as ``a1..an, b1..bn, d1..dn``, n the config's ``model.order``
+        (:func:`~msev_cli.report.log_values.model_order`). A case that logged no ``theta`` (a
+        model-free law), or one whose Θ̂ is not 3n wide, has no parameter values: its cells are
+        empty. Metric columns that are NaN for every case are left out.
     """
     rows = []
     any_failed = False
@@ -87,10 +92,11 @@ def case_table(log):
         row["failed_step"] = int(attrs.get("failed_step", -1))
         row["reason"] = str(attrs.get("reason", ""))
         row.update(case_metric_values(log, name))
-        if "theta" in case and np.ndim(case["theta"]) == 2 and case["theta"].shape[1] % 3 == 0:
-            theta = _last_finite(case["theta"])
-            n = theta.size // 3
-            for label, values in zip("abd", split_theta(theta, n), strict=True):
+        theta = case.get("theta")
+        n = None if theta is None else model_order(log, theta)
+        if n is not None:
+            last = _last_finite(theta)
+            for label, values in zip("abd", split_theta(last, n), strict=True):
                 row.update({f"{label}{i + 1}": float(v) for i, v in enumerate(values)})
         rows.append(row)
     if not rows:
