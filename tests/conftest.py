@@ -32,3 +32,46 @@ def run_cli(*args, cwd=None, timeout=300, env=None):
 @pytest.fixture
 def cfg_factory():
     return config
+
+
+# --------------------------------------------------------------------------------------------
+# the report tests: the functions above and the synthetic logs' helpers (tests/synthetic_logs.py)
+# as fixtures, so that no test module imports another
+
+
+@pytest.fixture(scope="session")
+def validated_config():
+    """:func:`config`: ``validated_config("plant=armax")`` is the composed, validated config."""
+    return config
+
+
+@pytest.fixture(scope="session")
+def run_msev():
+    """:func:`run_cli`: ``run_msev("report", "run")`` runs ``msev report run``."""
+    return run_cli
+
+
+@pytest.fixture(scope="session")
+def h5():
+    """``h5(log_or_path, key)``: a dataset of a log file read with h5py directly."""
+    from .synthetic_logs import h5
+
+    return h5
+
+
+@pytest.fixture(scope="session")
+def stored_metric():
+    """``stored_metric(runs, case, name, N, n)``: the stored metric of the calm runs at N, n whose
+    case completed (:func:`tests.synthetic_logs.stored_metric`)."""
+    from .synthetic_logs import stored_metric
+
+    return stored_metric
+
+
+@pytest.fixture(scope="session")
+def synthetic_sweep():
+    """``synthetic_sweep(root, horizons=..., orders=..., seeds=..., **kwargs)``: aircraft logs over
+    a grid, read back as Runs (:func:`tests.synthetic_logs.sweep_logs`)."""
+    from .synthetic_logs import sweep_logs
+
+    return sweep_logs

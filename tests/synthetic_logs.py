@@ -1,6 +1,10 @@
 """Small fake logs for the report tests, written with :func:`msev_cli.log.write_log` in the schema of
 docs/log-format.md (aircraft runs with /nominal, /linearization and /disturbance; ARMAX runs; failed
-runs). The numbers are random but reproducible; the tests compare figures and tables with them.
+runs; cases of a model-free law beside the MSEV ones). The numbers are random but reproducible; the
+tests compare figures and tables with them, read back with :func:`h5`.
+
+The report tests use the helpers below through the fixtures of ``tests/conftest.py`` (``h5``,
+``stored_metric``, ``synthetic_sweep``).
 """
 
 from __future__ import annotations
@@ -11,25 +15,51 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from msev_cli.log import config_to_yaml, write_log
+from msev_cli.log import config_to_yaml, read_log, write_log
 from msev_cli.metrics import case_metrics
+from msev_cli.report.tables import Run
 
 CASES = ("adaptive", "fixed", "open_loop")
+MODEL_FREE = ("pid",)
+"""A case of a model-free law, as a future PID would log it: the loop's ``y``, ``u_dev``, ``du``
+and ``tracking_error`` (and the plant's arrays), no ``theta``, ``gain``, ``xhat``, ``eps`` or
+``time_constant``."""
+
+#: the datasets that only a model-based (MSEV) case logs
+MODEL_DATASETS = ("theta", "gain", "xhat", "eps", "time_constant")
 
 
 def _rng(*keys):
     return np.random.default_rng([zlib.crc32(str(k).encode()) for k in keys])
 
 
-def aircraft_config(*, horizon=4, order=4, disturbance="none", seed=0, K=60, cases=CASES):
-    """A resolved config of the shape the aircraft runs store."""
+def _path(path):
+    path = Path(path)
+    return path if path.suffix == ".h5" else path / "log.h5"
+
+
+def _attrs(overrides, plant_kind):
+    """The root attributes: the overrides and, unless None (a log of before), the plant kind."""
+    attrs = {"overrides": list(overrides)}
+    if plant_kind is not None:
+        attrs["plant_kind"] = plant_kind
+    return attrs
+
+
+def aircraft_config(
+    *, horizon=4, order=4, disturbance="none", seed=0, K=60, cases=CASES, kind="aircraft"
+):
+    """A resolved config of the shape the aircraft runs store (``kind=None``: no ``plant.kind``)."""
+    plant = {"kind": kind, "name": "aerosonde", "saturation": 0.25}
+    if kind is None:
+        del plant["kind"]
     return {
         "T": 0.5,
         "samples": K,
         "seed": seed,
         "horizon": horizon,
         "cases": list(cases),
-        "plant": {"kind": "aircraft", "name": "aerosonde", "saturation": 0.25},
+        "plant": plant,
         "model": {"order": order, "p0": 1000.0},
         "controller": {"W": [0.01] + [0.0] * (order - 1), "S": [0.02] * order, "U": 1000.0},
         "noise": {"var": 50.0},
@@ -52,11 +82,20 @@ def aircraft_log(
     failed=None,
     store_metrics=True,
     tc_agreement=False,
+    model_free=(),
+    plant_kind="aircraft",
+    config_kind="aircraft",
 ):
     """Write a fake aircraft log to ``path`` (a file, or a directory that gets ``log.h5``).
 
     Parameters
     ----------
+    model_free : sequence of str
+        Cases of a model-free law, run after ``cases`` (see :data:`MODEL_FREE`).
+    plant_kind : str or None
+        The root attribute ``plant_kind``; None writes none (a log of before it existed).
+    config_kind : str or None
+        The config's ``plant.kind``; None leaves it out.
     failed : dict, optional
         ``{case: step}``: that case fails at ``step`` (NaN from there, status failed).
     store_metrics : bool
@@ -69,9 +108,7 @@ def aircraft_log(
     Path
         The log file.
     """
-    path = Path(path)
-    if path.suffix != ".h5":
-        path = path / "log.h5"
+    path = _path(path)
     failed = dict(failed or {})
     rng = _rng(horizon, order, disturbance, seed, K)
     t = np.arange(K) * 0.5
@@ -95,7 +132,7 @@ def aircraft_log(
         data["disturbance/gust"] = (rng.normal(0, 0.8, (K, 3)), "m/s")
     gattrs = {
         "nominal": {"horizon": horizon, "method": "bounded", "cache_hit": False},
-        "cases": {"order": list(cases)},
+        "cases": {"order": [*cases, *model_free]},
     }
     errors = []
     for j, case in enumerate(cases):
@@ -143,30 +180,50 @@ def aircraft_log(
             "reason": reason,
             "events_du_clips": 0,
         }
+    for case in model_free:
+        rng = _rng("model-free", case, horizon, order, disturbance, seed, K)
+        e = rng.normal(0, 2.0, K)
+        du = rng.normal(0, 0.01, K)
+        data.update({
+            f"cases/{case}/x": x_nom + rng.normal(0, 0.5, (K + 1, 12)),
+            f"cases/{case}/u": (u_nom + np.c_[np.zeros(K), du, np.zeros(K)], "rad"),
+            f"cases/{case}/u_dev": (du, "rad"),
+            f"cases/{case}/du": (du, "rad"),
+            f"cases/{case}/y": (e + rng.normal(0, 7, K), "m"),
+            f"cases/{case}/z_meas": (z_des[:K] + e + rng.normal(0, 7, K), "m"),
+            f"cases/{case}/tracking_error": (e, "m"),
+        })  # fmt: skip
+        if store_metrics:
+            saturated = np.abs(u_nom[:, 1] + du) > 0.06
+            for key, value in case_metrics(e, du, saturated).items():
+                data[f"metrics/{case}/{key}"] = np.float64(value)
+        gattrs[f"cases/{case}"] = {"status": "complete", "failed_step": -1, "reason": ""}
     if overrides is None:
         overrides = [f"horizon={horizon}", f"model.order={order}"]
     config = aircraft_config(
-        horizon=horizon, order=order, disturbance=disturbance, seed=seed, K=K, cases=cases
-    )
+        horizon=horizon, order=order, disturbance=disturbance, seed=seed, K=K,
+        cases=[*cases, *model_free], kind=config_kind,
+    )  # fmt: skip
     return write_log(
         path,
         config_yaml=config_to_yaml(config),
         status="failed" if errors else "complete",
         datasets=data,
-        attrs={"overrides": list(overrides)},
+        attrs=_attrs(overrides, plant_kind),
         group_attrs=gattrs,
         error="; ".join(errors) or None,
     )
 
 
-def armax_log(path, *, order=2, seed=0, K=80, overrides=None, cases=CASES):
-    """A fake ``plant=armax`` log: (K,) inputs, no /nominal."""
-    path = Path(path)
-    if path.suffix != ".h5":
-        path = path / "log.h5"
+def armax_log(
+    path, *, order=2, seed=0, K=80, overrides=None, cases=CASES, model_free=(), plant_kind="armax"
+):
+    """A fake ``plant=armax`` log: (K,) inputs, no /nominal; ``model_free`` cases after ``cases``
+    (see :data:`MODEL_FREE`); ``plant_kind`` as in :func:`aircraft_log`."""
+    path = _path(path)
     rng = _rng("armax", order, seed, K)
     data = {"time": (np.arange(K) * 1.0, "s")}
-    gattrs = {"cases": {"order": list(cases)}}
+    gattrs = {"cases": {"order": [*cases, *model_free]}}
     for case in cases:
         e = rng.normal(0, 1, K)
         du = rng.normal(0, 0.5, K)
@@ -180,8 +237,17 @@ def armax_log(path, *, order=2, seed=0, K=80, overrides=None, cases=CASES):
         for key, value in case_metrics(e, du).items():
             data[f"metrics/{case}/{key}"] = np.float64(value)
         gattrs[f"cases/{case}"] = {"status": "complete", "failed_step": -1, "reason": ""}
+    for case in model_free:
+        rng = _rng("armax-model-free", case, order, seed, K)
+        e = rng.normal(0, 1.5, K)
+        du = rng.normal(0, 0.5, K)
+        for key, value in {"y": e, "u": du, "u_dev": du, "du": du, "tracking_error": e}.items():
+            data[f"cases/{case}/{key}"] = (value, "1")
+        for key, value in case_metrics(e, du).items():
+            data[f"metrics/{case}/{key}"] = np.float64(value)
+        gattrs[f"cases/{case}"] = {"status": "complete", "failed_step": -1, "reason": ""}
     config = {
-        "T": 1.0, "samples": K, "seed": seed, "horizon": 4, "cases": list(cases),
+        "T": 1.0, "samples": K, "seed": seed, "horizon": 4, "cases": [*cases, *model_free],
         "plant": {"kind": "armax", "name": "armax"}, "model": {"order": order},
         "controller": {"U": 1000.0}, "noise": {"var": 0.0},
     }  # fmt: skip
@@ -190,32 +256,28 @@ def armax_log(path, *, order=2, seed=0, K=80, overrides=None, cases=CASES):
         config_yaml=config_to_yaml(config),
         status="complete",
         datasets=data,
-        attrs={"overrides": list(overrides or ["plant=armax", f"model.order={order}"])},
+        attrs=_attrs(overrides or ["plant=armax", f"model.order={order}"], plant_kind),
         group_attrs=gattrs,
     )
 
 
 def raised_log(path, *, overrides=("horizon=20",), error="RuntimeError: trim did not converge"):
     """A failed run that raised before producing any case: a traceback and an error only."""
-    path = Path(path)
-    if path.suffix != ".h5":
-        path = path / "log.h5"
+    path = _path(path)
     config = aircraft_config(horizon=20)
     return write_log(
         path,
         config_yaml=config_to_yaml(config),
         status="failed",
         datasets={"traceback": "Traceback (most recent call last):\n  ...\n" + error},
-        attrs={"overrides": list(overrides)},
+        attrs=_attrs(overrides, "aircraft"),
         error=error,
     )
 
 
 def corrupt_file(path):
     """A file named like a log that is not HDF5 at all."""
-    path = Path(path)
-    if path.suffix != ".h5":
-        path = path / "log.h5"
+    path = _path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_bytes(b"\x89HDF\r\n garbage, truncated " * 4)
     return path
@@ -223,10 +285,68 @@ def corrupt_file(path):
 
 def foreign_h5(path):
     """A valid HDF5 file that is not an msev log (no schema attribute)."""
-    path = Path(path)
-    if path.suffix != ".h5":
-        path = path / "log.h5"
+    path = _path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with h5py.File(path, "w") as f:
         f["data"] = np.arange(3.0)
     return path
+
+
+# --------------------------------------------------------------------------------------------
+# sweeps and reading back (the fixtures ``synthetic_sweep``, ``h5`` and ``stored_metric``)
+
+
+def sweep_logs(root, *, horizons, orders, seeds=None, failed=None, **kwargs):
+    """Aircraft logs over ``horizons`` × ``orders`` (× ``seeds``), one per directory named as
+    Hydra names a job (``horizon=2,model.order=4[,seed=0]``) and with those overrides, read back.
+
+    Parameters
+    ----------
+    failed : dict, optional
+        ``{(N, n, seed): {case: step}}`` (``seed`` None without ``seeds``): cases that fail.
+    **kwargs
+        Passed to :func:`aircraft_log` (``K``, ``cases``, ``model_free``, ...).
+
+    Returns
+    -------
+    list of msev_cli.report.tables.Run
+        In the order written (N, then n, then the seed), each with the log's error if it failed.
+    """
+    runs = []
+    for N in horizons:
+        for n in orders:
+            for seed in seeds if seeds is not None else (None,):
+                overrides = [f"horizon={N}", f"model.order={n}"]
+                if seed is not None:
+                    overrides.append(f"seed={seed}")
+                label = ",".join(overrides)
+                path = aircraft_log(
+                    Path(root) / label, horizon=N, order=n, seed=seed or 0, overrides=overrides,
+                    failed=(failed or {}).get((N, n, seed)), **kwargs,
+                )  # fmt: skip
+                log = read_log(path)
+                runs.append(Run(label, path, log, None if log.complete else log.attrs["error"]))
+    return runs
+
+
+def h5(source, key):
+    """Dataset ``key`` of a log file (a path or a :class:`~msev_cli.log.RunLog`), read with h5py
+    directly: the tests' reader, independent of :mod:`msev_cli.log`."""
+    with h5py.File(getattr(source, "path", source), "r") as f:
+        return f[key][()]
+
+
+def stored_metric(runs, case, name, N, n):
+    """The stored ``/metrics/<case>/<name>`` of every readable run without turbulence at horizon
+    ``N`` and order ``n`` whose ``case`` completed: what an aggregate over seeds averages."""
+    out = []
+    for run in runs:
+        if run.log is None or case not in run.log.cases:
+            continue
+        cfg = run.log.config
+        calm = cfg["disturbance"]["kind"] == "none"
+        if not calm or (cfg["horizon"], cfg["model"]["order"]) != (N, n):
+            continue
+        if run.log.group_attrs[f"cases/{case}"]["status"] == "complete":
+            out.append(float(h5(run.path, f"metrics/{case}/{name}")))
+    return np.array(out)

@@ -21,11 +21,9 @@ from msev_cli.log import read_log
 from msev_cli.report import default_out, report
 from msev_cli.report import figures as F
 
-from .conftest import config, run_cli
 from .synthetic_logs import aircraft_log, armax_log, corrupt_file, foreign_h5, raised_log
 
 CHROMIUM = Path("/usr/bin/chromium")
-GRID = [(N, n) for N in (2, 4) for n in (2, 4)]
 DRAWN = ["03", "04", "06", "08", *[f"{k}" for k in range(9, 18)]]
 SKIPPED = ["05", "07"]
 SWEEP_METRICS = [
@@ -35,13 +33,12 @@ SWEEP_METRICS = [
 
 
 @pytest.fixture(scope="module")
-def sweep(tmp_path_factory):
+def sweep(tmp_path_factory, synthetic_sweep):
     """A sweep N in {2, 4} x n in {2, 4}, one turbulence run, one run that raised, a corrupt and a
     foreign log.h5, and leftovers of an earlier report; reported once."""
     root = tmp_path_factory.mktemp("sweep")
-    for N, n in GRID:  # two cases only, to keep the sweep figures (and the test) small
-        path = root / f"horizon={N},model.order={n}"
-        aircraft_log(path, horizon=N, order=n, K=40, cases=("adaptive", "fixed"))
+    # two cases only, to keep the sweep figures (and the test) small
+    synthetic_sweep(root, horizons=(2, 4), orders=(2, 4), K=40, cases=("adaptive", "fixed"))
     aircraft_log(root / "turbulence", disturbance="paper", K=40, overrides=["disturbance=paper"])
     raised_log(root / "horizon=20")
     corrupt_file(root / "corrupt")
@@ -221,9 +218,9 @@ def test_an_unknown_format_is_an_error_before_anything_is_written(tmp_path):
     assert not (tmp_path / "run" / "report").exists()
 
 
-def test_cli_writes_the_requested_formats_and_reports_a_bad_file_in_one_line(tmp_path):
+def test_cli_writes_the_requested_formats_and_reports_a_bad_file_in_one_line(tmp_path, run_msev):
     armax_log(tmp_path / "run", K=30, cases=("adaptive",))  # figures 9, 11 and 13 only
-    proc = run_cli("report", "run", "--format", "pdf,svg", "--out", "out", cwd=tmp_path)
+    proc = run_msev("report", "run", "--format", "pdf,svg", "--out", "out", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     out = tmp_path / "out"
     assert (out / "fig09_tracking_error_adaptive.pdf").is_file()
@@ -237,7 +234,7 @@ def test_cli_writes_the_requested_formats_and_reports_a_bad_file_in_one_line(tmp
         in lines
     )
     bad = corrupt_file(tmp_path / "bad.h5")
-    proc = run_cli("report", str(bad), cwd=tmp_path)
+    proc = run_msev("report", str(bad), cwd=tmp_path)
     assert proc.returncode != 0
     assert proc.stderr.strip().splitlines() == [f"msev: {bad}: not a readable HDF5 file (OSError)"]
 
@@ -259,12 +256,12 @@ def paper_jobs():
     return params, sweep_dir, subdir
 
 
-def test_the_paper_preset_is_one_sweep_of_exactly_four_runs():
+def test_the_paper_preset_is_one_sweep_of_exactly_four_runs(validated_config):
     params, sweep_dir, subdir = paper_jobs()
     assert params == {"paper.run": "nominal_n2,nominal_n20,closed_loop,turbulence"}
     assert sweep_dir == "runs/paper" and subdir == "closed_loop"  # ${paper.run} of the default
     jobs = {
-        run: config("+experiment=paper", f"paper.run={run}")
+        run: validated_config("+experiment=paper", f"paper.run={run}")
         for run in params["paper.run"].split(",")
     }
     got = {
@@ -281,11 +278,11 @@ def test_the_paper_preset_is_one_sweep_of_exactly_four_runs():
     assert all(c["model"]["order"] == 4 and c["noise"]["var"] == 50.0 for c in jobs.values())
 
 
-def test_the_paper_presets_runs_provide_every_figure_3_to_17(tmp_path):
+def test_the_paper_presets_runs_provide_every_figure_3_to_17(tmp_path, validated_config):
     params, _, _ = paper_jobs()
     logs = []
     for run in params["paper.run"].split(","):
-        c = config("+experiment=paper", f"paper.run={run}")
+        c = validated_config("+experiment=paper", f"paper.run={run}")
         path = aircraft_log(
             tmp_path / run, horizon=c["horizon"], order=c["model"]["order"],
             disturbance=c["disturbance"]["kind"], cases=c["cases"], K=20,

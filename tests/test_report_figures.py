@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import h5py
 import numpy as np
 import pytest
 from scipy import stats
@@ -33,11 +32,6 @@ def logs(tmp_path_factory):
     return {k: read_log(p) for k, p in paths.items()}
 
 
-def h5(log, path):
-    with h5py.File(log.path, "r") as f:
-        return np.asarray(f[path][()], dtype=float)
-
-
 def xy(ax, i=0):
     return ax.lines[i].get_xydata()
 
@@ -51,7 +45,7 @@ def title(fig):
     return fig.get_suptitle().replace("\n", " ")
 
 
-def test_fig03_plots_z_nominal_against_x(logs):
+def test_fig03_plots_z_nominal_against_x(logs, h5):
     log = logs["n4"]
     fig = F.fig03(log)
     ax = only_axes(fig)
@@ -67,7 +61,7 @@ def test_fig03_plots_z_nominal_against_x(logs):
     ("draw", "key", "number", "N"),
     [(F.fig04, "n2", 4, 2), (F.fig05, "n20", 5, 20), (F.fig08, "n4", 8, 4)],
 )
-def test_nominal_control_figures_plot_delta_e_per_sample(logs, draw, key, number, N):
+def test_nominal_control_figures_plot_delta_e_per_sample(logs, draw, key, number, N, h5):
     log = logs[key]
     fig = draw(log)
     ax = only_axes(fig)
@@ -79,7 +73,7 @@ def test_nominal_control_figures_plot_delta_e_per_sample(logs, draw, key, number
 
 
 @pytest.mark.parametrize(("draw", "key", "number"), [(F.fig06, "n2", 6), (F.fig07, "n20", 7)])
-def test_deflection_figures_plot_z_minus_z_nominal(logs, draw, key, number):
+def test_deflection_figures_plot_z_minus_z_nominal(logs, draw, key, number, h5):
     log = logs[key]
     fig = draw(log)
     ax = only_axes(fig)
@@ -106,7 +100,9 @@ def test_a_nominal_figure_refuses_a_log_of_another_horizon(logs):
         (F.fig17, "turb", "adaptive", "du", r"correction $\delta_E$ [rad]", 17),
     ],
 )
-def test_closed_loop_figures_plot_the_case_series(logs, draw, key, case, dataset, ylabel, number):
+def test_closed_loop_figures_plot_the_case_series(
+    logs, draw, key, case, dataset, ylabel, number, h5
+):
     log = logs[key]
     fig = draw(log)
     ax = only_axes(fig)
@@ -115,7 +111,7 @@ def test_closed_loop_figures_plot_the_case_series(logs, draw, key, case, dataset
     assert title(fig).startswith(f"Figure {number}.")
 
 
-def test_fig09_and_fig11_on_the_linear_test_plant_use_its_units(logs):
+def test_fig09_and_fig11_on_the_linear_test_plant_use_its_units(logs, h5):
     log = logs["armax"]
     ax = only_axes(F.fig09(log))
     np.testing.assert_array_equal(xy(ax)[:, 1], h5(log, "cases/adaptive/tracking_error"))
@@ -131,7 +127,7 @@ def test_turbulence_figures_refuse_a_run_without_turbulence(logs):
 
 
 @pytest.mark.parametrize("key", ["n4", "n4o2"])
-def test_fig13_plots_each_estimated_a_parameter(logs, key):
+def test_fig13_plots_each_estimated_a_parameter(logs, key, h5):
     log = logs[key]
     n = 4 if key == "n4" else 2
     ax = only_axes(F.fig13(log))
@@ -143,7 +139,7 @@ def test_fig13_plots_each_estimated_a_parameter(logs, key):
     assert ax.get_xlabel() == "sample"
 
 
-def test_fig14_linearised_solid_armax_dashed_non_finite_as_gaps(logs):
+def test_fig14_linearised_solid_armax_dashed_non_finite_as_gaps(logs, h5):
     log = logs["n4o2"]
     fig = F.fig14(log)
     ax = only_axes(fig)
@@ -158,7 +154,7 @@ def test_fig14_linearised_solid_armax_dashed_non_finite_as_gaps(logs):
     assert "second-order ARMAX model (dashed)" in title(fig)  # n = 2 in this log
 
 
-def test_fig15_plots_the_v_component_of_the_gust(logs):
+def test_fig15_plots_the_v_component_of_the_gust(logs, h5):
     log = logs["turb"]
     ax = only_axes(F.fig15(log))
     np.testing.assert_array_equal(xy(ax), np.c_[np.arange(K), h5(log, "disturbance/gust")[:, 1]])
@@ -202,40 +198,21 @@ def test_select_returns_none_when_no_log_provides_a_figure(logs):
 
 
 @pytest.fixture(scope="module")
-def sweep(tmp_path_factory):
+def sweep(tmp_path_factory, synthetic_sweep):
     root = tmp_path_factory.mktemp("sweepfigs")
-    runs = []
-    for N in (2, 4, 8):
-        for n in (2, 3):
-            for seed in (0, 1):
-                label = f"horizon={N},model.order={n},seed={seed}"
-                path = aircraft_log(
-                    root / label, horizon=N, order=n, seed=seed, K=30,
-                    overrides=[f"horizon={N}", f"model.order={n}", f"seed={seed}"],
-                )  # fmt: skip
-                runs.append(Run(label, path, read_log(path)))
+    runs = synthetic_sweep(root, horizons=(2, 4, 8), orders=(2, 3), seeds=(0, 1), K=30)
     jobs = jobs_table(runs)
     return runs, {name: fig for name, _, fig in sweep_figures(jobs)}
 
 
-def stored(runs, case, metric, N, n):
-    values = []
-    for run in runs:
-        cfg = run.log.config
-        if cfg["horizon"] == N and cfg["model"]["order"] == n:
-            with h5py.File(run.path, "r") as f:
-                values.append(float(f[f"metrics/{case}/{metric}"][()]))
-    return np.array(values)
-
-
-def test_sweep_metric_against_n_plots_the_mean_over_seeds_with_a_95_ci(sweep):
+def test_sweep_metric_against_n_plots_the_mean_over_seeds_with_a_95_ci(sweep, stored_metric):
     runs, figs = sweep
     fig = figs["sweep_rms_tracking_error_vs_horizon"]
     panels = {ax.get_title(): ax for ax in fig.axes if ax.get_title()}
     assert set(panels) == {"adaptive", "fixed", "open_loop"}
     ax = panels["fixed"]
     line = next(ln for ln in ax.lines if ln.get_label() == "n = 3")
-    values = [stored(runs, "fixed", "rms_tracking_error", N, 3) for N in (2, 4, 8)]
+    values = [stored_metric(runs, "fixed", "rms_tracking_error", N, 3) for N in (2, 4, 8)]
     np.testing.assert_allclose(line.get_xydata(), np.c_[[2, 4, 8], [v.mean() for v in values]])
     # the CI bars: mean +- t(0.975, 1) s / sqrt(2), two seeds per cell
     segments = [seg for coll in ax.collections for seg in coll.get_segments()]
@@ -285,23 +262,25 @@ def test_sweep_panels_do_not_magnify_differences_far_below_the_metric():
             assert not getattr(formatter, "get_offset", lambda: "")(), ax.get_title()
 
 
-def test_sweep_metric_against_order_has_one_line_per_horizon(sweep):
+def test_sweep_metric_against_order_has_one_line_per_horizon(sweep, stored_metric):
     runs, figs = sweep
     ax = next(a for a in figs["sweep_saturation_pct_vs_order"].axes if a.get_title() == "adaptive")
     labels = sorted(ln.get_label() for ln in ax.lines)
     assert labels == ["N = 2", "N = 4", "N = 8"]
     line = next(ln for ln in ax.lines if ln.get_label() == "N = 4")
-    expected = [100 * stored(runs, "adaptive", "saturation_fraction", 4, n).mean() for n in (2, 3)]
+    expected = [
+        100 * stored_metric(runs, "adaptive", "saturation_fraction", 4, n).mean() for n in (2, 3)
+    ]
     np.testing.assert_allclose(line.get_xydata(), np.c_[[2, 3], expected])
 
 
-def test_sweep_heatmap_holds_the_n_by_n_means(sweep):
+def test_sweep_heatmap_holds_the_n_by_n_means(sweep, stored_metric):
     runs, figs = sweep
     fig = figs["sweep_max_tracking_error_heatmap"]
     ax = next(a for a in fig.axes if a.get_title() == "adaptive")
     grid = np.asarray(ax.images[0].get_array(), dtype=float)
     expected = [
-        [stored(runs, "adaptive", "max_tracking_error", N, n).mean() for n in (2, 3)]
+        [stored_metric(runs, "adaptive", "max_tracking_error", N, n).mean() for n in (2, 3)]
         for N in (2, 4, 8)
     ]
     np.testing.assert_allclose(grid, expected)

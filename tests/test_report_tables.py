@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 
-import h5py
 import numpy as np
 import pandas as pd
 import pytest
@@ -26,12 +25,7 @@ from msev_cli.report.tables import (
 from .synthetic_logs import aircraft_log, corrupt_file, raised_log
 
 
-def h5(path, key):
-    with h5py.File(path, "r") as f:
-        return f[key][()]
-
-
-def test_case_table_has_the_logs_metrics_saturation_in_percent_and_final_estimates(tmp_path):
+def test_case_table_has_the_logs_metrics_saturation_in_percent_and_final_estimates(tmp_path, h5):
     path = aircraft_log(tmp_path, order=3, K=40, tc_agreement=True)
     table = case_table(read_log(path))
     assert list(table.index) == ["adaptive", "fixed", "open_loop"]
@@ -50,7 +44,7 @@ def test_case_table_has_the_logs_metrics_saturation_in_percent_and_final_estimat
     assert "failed_step" not in table and "reason" not in table
 
 
-def test_case_table_time_constant_agreement_is_the_median_abs_log_ratio(tmp_path):
+def test_case_table_time_constant_agreement_is_the_median_abs_log_ratio(tmp_path, h5):
     # a log without the stored metric: the report computes it from the two time-constant series
     path = aircraft_log(tmp_path, K=40, tc_agreement=False)
     lin = h5(path, "linearization/time_constant")
@@ -63,7 +57,7 @@ def test_case_table_time_constant_agreement_is_the_median_abs_log_ratio(tmp_path
     assert table.loc["fixed", "time_constant_agreement"] == pytest.approx(expected)
 
 
-def test_a_failed_case_shows_its_step_reason_and_last_finite_estimates(tmp_path):
+def test_a_failed_case_shows_its_step_reason_and_last_finite_estimates(tmp_path, h5):
     path = aircraft_log(tmp_path, order=2, K=40, failed={"fixed": 25})
     table = case_table(read_log(path))
     assert table.loc["fixed", "status"] == "failed"
@@ -77,7 +71,7 @@ def test_a_failed_case_shows_its_step_reason_and_last_finite_estimates(tmp_path)
     )
 
 
-def test_metrics_are_computed_from_the_arrays_when_the_log_has_none(tmp_path):
+def test_metrics_are_computed_from_the_arrays_when_the_log_has_none(tmp_path, h5):
     path = aircraft_log(tmp_path, K=40, store_metrics=False)
     row = case_table(read_log(path)).loc["adaptive"]
     e = h5(path, "cases/adaptive/tracking_error")
@@ -136,19 +130,12 @@ def test_parse_overrides_strips_prefixes_and_drops_hydra_keys():
 
 
 @pytest.fixture(scope="module")
-def sweep(tmp_path_factory):
+def sweep(tmp_path_factory, synthetic_sweep):
     root = tmp_path_factory.mktemp("sweep")
-    runs = []
-    for N in (2, 4):
-        for n in (2, 4):
-            for seed in (0, 1, 2):
-                label = f"horizon={N},model.order={n},seed={seed}"
-                failed = {"fixed": 10} if (N, n, seed) == (4, 2, 1) else None
-                path = aircraft_log(
-                    root / label, horizon=N, order=n, seed=seed, K=30, failed=failed,
-                    overrides=[f"horizon={N}", f"model.order={n}", f"seed={seed}"],
-                )  # fmt: skip
-                runs.append(Run(label, path, read_log(path), "x" if failed else None))
+    runs = synthetic_sweep(
+        root, horizons=(2, 4), orders=(2, 4), seeds=(0, 1, 2), K=30,
+        failed={(4, 2, 1): {"fixed": 10}},
+    )  # fmt: skip
     path = aircraft_log(root / "turb", disturbance="paper", K=30, overrides=["disturbance=paper"])
     runs.append(Run("turb", path, read_log(path)))
     path = raised_log(root / "horizon=20")
@@ -157,19 +144,7 @@ def sweep(tmp_path_factory):
     return runs, jobs_table(runs)
 
 
-def metric(runs, case, name, N, n):
-    out = []
-    for run in runs:
-        if run.log is None or not run.log.cases or run.log.config["disturbance"]["kind"] != "none":
-            continue
-        cfg = run.log.config
-        status = run.log.group_attrs[f"cases/{case}"]["status"]
-        if cfg["horizon"] == N and cfg["model"]["order"] == n and status == "complete":
-            out.append(float(h5(run.path, f"metrics/{case}/{name}")))
-    return np.array(out)
-
-
-def test_jobs_table_has_one_row_per_job_with_its_overrides_as_columns(sweep):
+def test_jobs_table_has_one_row_per_job_with_its_overrides_as_columns(sweep, h5):
     runs, jobs = sweep
     assert len(jobs) == len(runs) and list(jobs.index) == [r.label for r in runs]
     for key in ("horizon", "model.order", "seed", "disturbance"):
@@ -197,14 +172,14 @@ def test_ci95_is_the_student_t_half_width():
     assert math.isnan(ci95([3.0])) and math.isnan(ci95([]))
 
 
-def test_pivots_over_n_and_order_average_seeds_and_leave_out_failed_cases(sweep):
+def test_pivots_over_n_and_order_average_seeds_and_leave_out_failed_cases(sweep, stored_metric):
     runs, jobs = sweep
     table = {(p.case, p.metric, tuple(p.group.items())): p for p in pivots(jobs)}
     p = table[("fixed", "rms_tracking_error", (("disturbance", "none"),))]
     assert list(p.mean.index) == [2, 4, 20] and list(p.mean.columns) == [2, 4]
     for N in (2, 4):
         for n in (2, 4):
-            values = metric(runs, "fixed", "rms_tracking_error", N, n)
+            values = stored_metric(runs, "fixed", "rms_tracking_error", N, n)
             assert len(values) == (2 if (N, n) == (4, 2) else 3)
             assert p.mean.loc[N, n] == pytest.approx(values.mean())
             assert p.ci.loc[N, n] == pytest.approx(ci95(values))
@@ -218,11 +193,11 @@ def test_pivots_over_n_and_order_average_seeds_and_leave_out_failed_cases(sweep)
     assert not any(dict(g).get("disturbance") == "paper" for (_, _, g) in table)
 
 
-def test_summary_is_mean_and_ci_over_seeds_one_row_per_other_factors(sweep):
+def test_summary_is_mean_and_ci_over_seeds_one_row_per_other_factors(sweep, stored_metric):
     runs, jobs = sweep
     numeric, display = summary_table(jobs)
     row = numeric.loc[(2, 4, "none")]
-    values = metric(runs, "adaptive", "max_tracking_error", 2, 4)
+    values = stored_metric(runs, "adaptive", "max_tracking_error", 2, 4)
     assert row["runs"] == 3 and row["seeds"] == "0-2"
     assert row["adaptive.max_tracking_error.mean"] == pytest.approx(values.mean())
     assert row["adaptive.max_tracking_error.ci95"] == pytest.approx(ci95(values))
