@@ -10,6 +10,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 from hydra import compose, initialize_config_module
@@ -21,7 +22,14 @@ from msev_cli.log import read_log
 from msev_cli.report import default_out, report
 from msev_cli.report import figures as F
 
-from .synthetic_logs import aircraft_log, armax_log, corrupt_file, foreign_h5, raised_log
+from .synthetic_logs import (
+    MODEL_FREE,
+    aircraft_log,
+    armax_log,
+    corrupt_file,
+    foreign_h5,
+    raised_log,
+)
 
 CHROMIUM = Path("/usr/bin/chromium")
 DRAWN = ["03", "04", "06", "08", *[f"{k}" for k in range(9, 18)]]
@@ -171,6 +179,72 @@ def test_the_browser_check_sees_a_missing_image(sweep, tmp_path):
     total, broken = chromium_image_check(copy / "index.html", tmp_path)
     assert sorted(broken) == ["fig13_estimated_a.png", "fig14_time_constants.png"]
     assert total == len(list(out.glob("*.png")))
+
+
+# --------------------------------------------------------------------------------------------
+# a model-free case, another plant kind
+
+
+def _parameter_cells(md_row):
+    """The last twelve cells (a1..a4 b1..b4 d1..d4) of a Markdown row of the cases table."""
+    return [cell.strip() for cell in md_row.split("|")[1:-1]][-12:]
+
+
+def test_a_run_with_a_model_free_case_reports_it_with_empty_parameter_cells(tmp_path):
+    path = aircraft_log(tmp_path / "run", K=30, model_free=MODEL_FREE)
+    stream = io.StringIO()
+    assert report(path, stream=stream) == 0
+    out = tmp_path / "run" / "report"
+    cases = pd.read_csv(out / "tables" / "cases.csv", index_col=["run", "case"])
+    assert list(cases.index) == [("run", c) for c in ("adaptive", "fixed", "open_loop", "pid")]
+    params = [f"{p}{i}" for p in "abd" for i in (1, 2, 3, 4)]
+    assert list(cases.columns[-12:]) == params
+    assert cases.loc[("run", "pid"), params].isna().all()
+    assert cases.loc[("run", "adaptive"), params].notna().all()
+    assert np.isfinite(cases.loc[("run", "pid"), "rms_tracking_error"])
+    rows = {line.split("|")[2].strip(): line for line in
+            (out / "tables" / "cases.md").read_text().splitlines() if line.startswith("| run |")}  # fmt: skip
+    assert _parameter_cells(rows["pid"]) == [""] * 12
+    assert "" not in _parameter_cells(rows["adaptive"])
+    page = (out / "index.html").read_text()
+    assert "<th>pid</th>" in page
+    for name in ("fig09_tracking_error_adaptive", "fig13_estimated_a", "fig14_time_constants"):
+        assert (out / f"{name}.png").is_file(), name
+    text = stream.getvalue()
+    assert re.search(r"^pid\s+complete", text, flags=re.M), text
+
+
+def test_a_sweep_with_a_model_free_case_has_its_pivots_and_figure_panels(tmp_path, synthetic_sweep):
+    synthetic_sweep(tmp_path, horizons=(2, 4), orders=(2, 4), K=20, model_free=MODEL_FREE)
+    assert report(tmp_path, stream=io.StringIO()) == 0
+    out = tmp_path / "report"
+    jobs = pd.read_csv(out / "tables" / "jobs.csv", index_col="run")
+    assert (jobs["pid.status"] == "complete").all() and jobs["pid.rms_tracking_error"].notna().all()
+    assert "pid.time_constant_agreement" not in jobs
+    assert "adaptive.time_constant_agreement" in jobs  # computed from its time constants
+    for metric in SWEEP_METRICS:
+        for case in ("adaptive", "fixed", "open_loop", "pid"):
+            pivot = out / "tables" / f"pivot_{metric}_{case}.csv"
+            assert pivot.is_file() == (case != "pid" or metric != "time_constant_agreement"), pivot
+        for kind in ("vs_horizon", "vs_order", "heatmap"):
+            assert (out / f"sweep_{metric}_{kind}.png").is_file(), (metric, kind)
+    cases = pd.read_csv(out / "tables" / "cases.csv", index_col=["run", "case"])
+    pid = cases.xs("pid", level="case")
+    assert len(pid) == 4 and pid[["a1", "b2", "d4"]].isna().all(axis=None)
+    assert cases.xs("adaptive", level="case")[["a1", "b2"]].notna().all(axis=None)
+    page = (out / "index.html").read_text()
+    assert 'id="pivot_rms_tracking_error_pid"' in page
+    assert 'id="pivot_time_constant_agreement_pid"' not in page
+
+
+def test_a_jsbsim_log_with_a_nominal_trajectory_gets_figure_3(tmp_path):
+    aircraft_log(tmp_path / "run", K=20, plant_kind="jsbsim", config_kind="jsbsim")
+    stream = io.StringIO()
+    assert report(tmp_path / "run", stream=stream) == 0
+    out = tmp_path / "run" / "report"
+    for name in ("fig03_nominal_trajectory", "fig08_nominal_control_n4", "fig14_time_constants"):
+        assert (out / f"{name}.png").is_file(), name
+    assert "fig03" not in stream.getvalue()
 
 
 # --------------------------------------------------------------------------------------------

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy import stats
@@ -13,7 +15,7 @@ from msev_cli.report.sweep_factors import jobs_table
 from msev_cli.report.sweep_figures import sweep_figures
 from msev_cli.report.tables import Run
 
-from .synthetic_logs import aircraft_log, armax_log
+from .synthetic_logs import MODEL_FREE, aircraft_log, armax_log, raised_log
 
 K = 50
 
@@ -193,6 +195,60 @@ def test_select_returns_none_when_no_log_provides_a_figure(logs):
     assert spec[5].needs == "a run with horizon=20"
 
 
+def test_fig13_refuses_estimates_that_are_not_3n_wide(logs):
+    log = logs["n4"]
+    other = dataclasses.replace(log, config={**log.config, "model": {"order": 3}})
+    with pytest.raises(F.MissingData, match="has 12 columns, not 3n for model.order = 3"):
+        F.fig13(other)
+
+
+# --------------------------------------------------------------------------------------------
+# the plant kind is the log's
+
+
+CORRECTION_DELTA_E = r"correction $\delta_E$ [rad]"
+
+
+def test_the_correction_label_follows_the_logs_plant_kind(tmp_path):
+    no_config_kind = read_log(aircraft_log(tmp_path / "a", K=20, config_kind=None))
+    assert "kind" not in no_config_kind.config["plant"]
+    assert no_config_kind.attrs["plant_kind"] == "aircraft"
+    assert only_axes(F.fig11(no_config_kind)).get_ylabel() == CORRECTION_DELTA_E
+    # the attribute, not the config and not /nominal, says what the plant is
+    said_armax = read_log(aircraft_log(tmp_path / "b", K=20, plant_kind="armax"))
+    assert only_axes(F.fig11(said_armax)).get_ylabel() == r"correction $\Delta u$ [rad]"
+    # a log written before the attribute: the config's plant.kind (RunLog.plant_kind)
+    before = read_log(aircraft_log(tmp_path / "c", K=20, plant_kind=None))
+    assert "plant_kind" not in before.attrs
+    assert only_axes(F.fig11(before)).get_ylabel() == CORRECTION_DELTA_E
+    before = read_log(armax_log(tmp_path / "d", K=20, plant_kind=None))
+    assert only_axes(F.fig11(before)).get_ylabel() == r"correction $\Delta u$ [-]"
+
+
+def test_any_plant_kind_with_a_nominal_trajectory_gets_the_aircraft_figures(tmp_path, h5):
+    jsbsim = read_log(aircraft_log(tmp_path / "j", K=20, plant_kind="jsbsim", config_kind="jsbsim"))
+    armax = read_log(armax_log(tmp_path / "a", order=4, K=20))  # ties jsbsim but for /nominal
+    assert F.select(F.FIGURES_BY_NUMBER[3], [armax, jsbsim]) is jsbsim
+    ax = only_axes(F.fig03(jsbsim))
+    np.testing.assert_array_equal(xy(ax)[:, 0], h5(jsbsim, "nominal/x")[:, 9])
+    np.testing.assert_array_equal(xy(ax)[:, 1], h5(jsbsim, "nominal/z_desired"))
+    for number in (8, 9, 11, 13, 14):  # the log with a nominal trajectory first, as the aircraft
+        assert F.select(F.FIGURES_BY_NUMBER[number], [armax, jsbsim]) is jsbsim, number
+    assert only_axes(F.fig11(jsbsim)).get_ylabel() == CORRECTION_DELTA_E
+
+
+def test_the_no_nominal_hint_names_the_kinds_that_flew_without_one(tmp_path):
+    spec = F.FIGURES_BY_NUMBER[8]
+    armax = read_log(armax_log(tmp_path / "a", K=20))  # horizon 4, no /nominal
+    other = read_log(armax_log(tmp_path / "o", K=20, plant_kind="armax2"))
+    assert spec.missing([armax]) == (
+        "fig08 needs a run with horizon=4 (an aircraft run: plant=armax runs have no /nominal)"
+    )
+    assert spec.missing([other, armax]).endswith("plant=armax, plant=armax2 runs have no /nominal)")
+    raised = read_log(raised_log(tmp_path / "r", overrides=("horizon=20",)))  # raised before it
+    assert F.FIGURES_BY_NUMBER[5].missing([raised]) == "fig05 needs a run with horizon=20"
+
+
 # --------------------------------------------------------------------------------------------
 # sweep figures
 
@@ -294,3 +350,21 @@ def test_no_sweep_figures_when_nothing_but_the_seed_varies(tmp_path):
         path = aircraft_log(tmp_path / f"seed={seed}", seed=seed, K=20, overrides=[f"seed={seed}"])
         runs.append(Run(f"seed={seed}", path, read_log(path)))
     assert sweep_figures(jobs_table(runs)) == []
+
+
+def test_a_model_free_case_has_a_panel_in_the_figures_of_the_metrics_it_has(
+    tmp_path, synthetic_sweep, stored_metric
+):
+    runs = synthetic_sweep(
+        tmp_path, horizons=(2, 4), orders=(2, 3), K=20, model_free=MODEL_FREE, tc_agreement=True
+    )
+    figs = {name: fig for name, _, fig in sweep_figures(jobs_table(runs))}
+    panels = {ax.get_title(): ax for ax in figs["sweep_rms_tracking_error_vs_horizon"].axes}
+    assert list(panels) == ["adaptive", "fixed", "open_loop", "pid"]
+    line = next(ln for ln in panels["pid"].lines if ln.get_label() == "n = 3")
+    expected = [stored_metric(runs, "pid", "rms_tracking_error", N, 3)[0] for N in (2, 4)]
+    np.testing.assert_allclose(line.get_xydata(), np.c_[[2, 4], expected])
+    heat = figs["sweep_time_constant_agreement_heatmap"]
+    assert [ax.get_title() for ax in heat.axes if ax.images] == ["adaptive", "fixed", "open_loop"]
+    vs_order = figs["sweep_time_constant_agreement_vs_order"]
+    assert [ax.get_title() for ax in vs_order.axes] == ["adaptive", "fixed", "open_loop"]

@@ -11,8 +11,9 @@ import pytest
 from scipy import stats
 
 from msev_cli.log import read_log
+from msev_cli.report.log_values import model_order
 from msev_cli.report.sweep_aggregation import ci95, pivots, summary_table
-from msev_cli.report.sweep_factors import jobs_table, parse_overrides
+from msev_cli.report.sweep_factors import _merge_case_orders, cases_of, jobs_table, parse_overrides
 from msev_cli.report.tables import (
     Run,
     case_table,
@@ -22,7 +23,16 @@ from msev_cli.report.tables import (
     write_table,
 )
 
-from .synthetic_logs import aircraft_log, corrupt_file, raised_log
+from .synthetic_logs import (
+    MODEL_DATASETS,
+    MODEL_FREE,
+    aircraft_log,
+    armax_log,
+    corrupt_file,
+    raised_log,
+)
+
+PARAMS = [f"{p}{i}" for p in "abd" for i in (1, 2, 3)]
 
 
 def test_case_table_has_the_logs_metrics_saturation_in_percent_and_final_estimates(tmp_path, h5):
@@ -96,6 +106,77 @@ def test_cases_table_stacks_every_readable_run(tmp_path):
 
 
 # --------------------------------------------------------------------------------------------
+# a model-free case, the model order
+
+
+def test_a_model_free_case_has_its_metrics_and_empty_parameter_cells(tmp_path, h5):
+    path = aircraft_log(tmp_path, order=3, K=40, tc_agreement=True, model_free=MODEL_FREE)
+    log = read_log(path)
+    assert log.cases == ["adaptive", "fixed", "open_loop", "pid"]
+    assert not [d for d in MODEL_DATASETS if f"cases/pid/{d}" in log]  # what a PID would log
+    table = case_table(log)
+    assert list(table.index) == ["adaptive", "fixed", "open_loop", "pid"]
+    row = table.loc["pid"]
+    for metric in ("rms_tracking_error", "max_tracking_error", "rms_correction"):
+        assert row[metric] == h5(path, f"metrics/pid/{metric}")
+    assert row["saturation_pct"] == pytest.approx(100 * h5(path, "metrics/pid/saturation_fraction"))
+    assert row["status"] == "complete"
+    assert math.isnan(row["time_constant_agreement"])  # no time constant of its own
+    assert row[PARAMS].isna().all()  # no theta: empty parameter cells
+    np.testing.assert_array_equal(
+        table.loc["adaptive", PARAMS].to_numpy(dtype=float), h5(path, "cases/adaptive/theta")[-1]
+    )
+    assert table.loc["fixed", "time_constant_agreement"] == h5(
+        path, "metrics/fixed/time_constant_agreement"
+    )
+
+
+def test_a_model_free_case_has_no_time_constant_agreement_to_compute(tmp_path):
+    # no stored agreement: the report computes it for the cases that logged a time constant
+    table = case_table(read_log(aircraft_log(tmp_path, K=40, model_free=MODEL_FREE)))
+    assert math.isnan(table.loc["pid", "time_constant_agreement"])
+    assert np.isfinite(
+        table.loc[["adaptive", "fixed", "open_loop"], "time_constant_agreement"]
+    ).all()
+
+
+@pytest.mark.parametrize("write", [aircraft_log, armax_log], ids=["aircraft", "armax"])
+def test_a_log_of_model_free_cases_only_has_no_parameter_columns(tmp_path, write, h5):
+    path = write(tmp_path, K=30, cases=(), model_free=MODEL_FREE)
+    table = case_table(read_log(path))
+    assert list(table.index) == ["pid"]
+    assert not [c for c in table.columns if c[:1] in "abd" and c[1:].isdigit()]
+    assert "time_constant_agreement" not in table  # NaN for every case: left out
+    assert table.loc["pid", "rms_tracking_error"] == h5(path, "metrics/pid/rms_tracking_error")
+
+
+def test_cases_table_leaves_the_parameters_of_a_model_free_case_empty(tmp_path):
+    runs = [
+        Run("a", p := aircraft_log(tmp_path / "a", order=2, K=30), read_log(p)),
+        Run("b", p := armax_log(tmp_path / "b", order=3, K=30, model_free=MODEL_FREE), read_log(p)),
+    ]
+    table = cases_table(runs)
+    assert table.index[-1] == ("b", "pid")
+    assert table.loc[("b", "pid"), PARAMS].isna().all()
+    assert table.loc[("b", "adaptive"), PARAMS].notna().all()
+    assert list(table.columns[-9:]) == PARAMS
+
+
+def test_estimates_are_split_by_the_configs_model_order_checked_against_their_width(tmp_path):
+    log = read_log(aircraft_log(tmp_path, order=2, K=30))
+    theta = log["cases/adaptive/theta"]
+    assert theta.shape[1] == 6
+    assert model_order(log) == 2 and model_order(log, theta) == 2
+    assert {"a2", "b2", "d2"} <= set(case_table(log).columns) and "a3" not in case_table(log)
+    log.config["model"]["order"] = 3  # Θ̂ is 6 wide, not 3n: no a, b, d at all
+    assert model_order(log) == 3 and model_order(log, theta) is None
+    assert not [c for c in case_table(log).columns if c[:1] in "abd" and c[1:].isdigit()]
+    del log.config["model"]["order"]  # a config without the order: n from the width alone
+    assert model_order(log, theta) == 2 and model_order(log) is None
+    assert "d2" in case_table(log) and "a3" not in case_table(log)
+
+
+# --------------------------------------------------------------------------------------------
 # writers
 
 
@@ -127,6 +208,26 @@ def test_writers_round_trip_csv_and_escape_markdown_and_latex(tmp_path):
 def test_parse_overrides_strips_prefixes_and_drops_hydra_keys():
     got = parse_overrides(["+experiment=paper", "horizon=2", "hydra.sweep.dir=x", "~seed", "a=b=c"])
     assert got == {"experiment": "paper", "horizon": "2", "a": "b=c"}
+
+
+def test_parse_overrides_keeps_hydras_keys_and_the_values_text_and_survives_a_bad_line():
+    got = parse_overrides(
+        ["++seed=3", "k@pkg=v", "x='a b'", "hydra/launcher=joblib", "~gone", "~n=2", "bad=[1,2",
+         "no equals sign", "  "]
+    )  # fmt: skip
+    assert got == {"seed": "3", "k@pkg": "v", "x": "'a b'", "n": "2", "bad": "[1,2"}
+    assert parse_overrides("horizon=4") == {"horizon": "4"} and parse_overrides(None) == {}
+
+
+def test_a_stored_override_that_hydra_cannot_parse_does_not_stop_the_jobs_table(tmp_path):
+    runs = []
+    for N in (2, 4):
+        label = f"horizon={N}"
+        path = aircraft_log(tmp_path / label, horizon=N, K=20, overrides=[label, "odd=[1,", "~x"])
+        runs.append(Run(label, path, read_log(path)))
+    jobs = jobs_table(runs)
+    assert list(jobs["horizon"]) == [2, 4] and list(jobs["odd"]) == ["[1,", "[1,"]
+    assert "x" not in jobs
 
 
 @pytest.fixture(scope="module")
@@ -253,3 +354,77 @@ def test_mean_and_ci_text_hides_round_off_below_the_shown_digits(mean, ci, text)
     from msev_cli.report.sweep_aggregation import _pm
 
     assert _pm(mean, ci) == text
+
+
+# --------------------------------------------------------------------------------------------
+# the cases of a sweep come from its logs
+
+
+def test_a_sweep_with_a_model_free_case_aggregates_the_metrics_it_has(
+    tmp_path, synthetic_sweep, stored_metric
+):
+    runs = synthetic_sweep(
+        tmp_path, horizons=(2, 4), orders=(2, 4), seeds=(0, 1), K=20, model_free=MODEL_FREE,
+        tc_agreement=True,
+    )  # fmt: skip
+    jobs = jobs_table(runs)
+    assert jobs.attrs["cases"] == cases_of(jobs) == ["adaptive", "fixed", "open_loop", "pid"]
+    assert (jobs["pid.status"] == "complete").all()
+    assert "pid.rms_tracking_error" in jobs and "pid.time_constant_agreement" not in jobs
+    assert jobs["adaptive.time_constant_agreement"].notna().all()
+    table = {(p.case, p.metric): p for p in pivots(jobs)}
+    assert {c for c, _ in table} == {"adaptive", "fixed", "open_loop", "pid"}
+    assert ("pid", "time_constant_agreement") not in table
+    assert ("open_loop", "time_constant_agreement") in table
+    p = table[("pid", "rms_tracking_error")]
+    for N in (2, 4):
+        for n in (2, 4):
+            values = stored_metric(runs, "pid", "rms_tracking_error", N, n)
+            assert len(values) == 2
+            assert p.mean.loc[N, n] == pytest.approx(values.mean())
+            assert p.ci.loc[N, n] == pytest.approx(ci95(values))
+    numeric, display = summary_table(jobs)
+    values = stored_metric(runs, "pid", "max_tracking_error", 4, 2)
+    assert numeric.loc[(4, 2), "pid.max_tracking_error.mean"] == pytest.approx(values.mean())
+    assert "pid.time_constant_agreement.mean" not in numeric
+    assert "pid.time_constant_agreement" not in display and "pid.rms_correction" in display
+
+
+def test_a_case_that_some_jobs_did_not_run_is_aggregated_over_the_others(
+    tmp_path, synthetic_sweep, stored_metric
+):
+    runs = synthetic_sweep(
+        tmp_path / "a", horizons=(2,), orders=(2, 4), K=20, model_free=MODEL_FREE
+    )
+    runs += synthetic_sweep(tmp_path / "b", horizons=(4,), orders=(2, 4), K=20)
+    jobs = jobs_table(runs)
+    assert jobs["pid.status"].isna().sum() == 2
+    p = next(p for p in pivots(jobs) if (p.case, p.metric) == ("pid", "rms_correction"))
+    assert p.mean.loc[4].isna().all()
+    for n in (2, 4):
+        values = stored_metric(runs, "pid", "rms_correction", 2, n)
+        assert len(values) == 1 and p.mean.loc[2, n] == pytest.approx(values[0])
+
+
+def test_the_cases_of_a_sweep_are_its_logs_in_the_order_they_ran_them(tmp_path):
+    runs = []
+    for N, cases, free in [(2, ("fixed", "adaptive"), ()), (4, ("adaptive",), MODEL_FREE)]:
+        label = f"horizon={N}"
+        path = aircraft_log(tmp_path / label, horizon=N, K=20, cases=cases, model_free=free)
+        runs.append(Run(label, path, read_log(path)))
+    jobs = jobs_table(runs)
+    assert cases_of(jobs) == ["fixed", "adaptive", "pid"]  # not adaptive first
+    assert [p.case for p in pivots(jobs) if p.metric == "rms_tracking_error"] == cases_of(jobs)
+    jobs.attrs.clear()  # a table without the record (read back from its CSV): the column order
+    assert cases_of(jobs) == ["fixed", "adaptive", "pid"]
+
+
+def test_case_orders_merge_keeping_each_logs_order():
+    merged = _merge_case_orders(
+        [["open_loop"], ["adaptive", "fixed", "open_loop"], ["adaptive", "pid"]]
+    )
+    assert merged == ["adaptive", "pid", "fixed", "open_loop"]
+    assert _merge_case_orders([["adaptive", "fixed", "open_loop"], ["open_loop"]]) == [
+        "adaptive", "fixed", "open_loop",
+    ]  # fmt: skip
+    assert _merge_case_orders([["pid"], ["lqg"]]) == ["pid", "lqg"] and _merge_case_orders([]) == []
