@@ -10,6 +10,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 from hydra import compose, initialize_config_module
@@ -21,11 +22,16 @@ from msev_cli.log import read_log
 from msev_cli.report import default_out, report
 from msev_cli.report import figures as F
 
-from .conftest import config, run_cli
-from .synthetic_logs import aircraft_log, armax_log, corrupt_file, foreign_h5, raised_log
+from .synthetic_logs import (
+    MODEL_FREE,
+    aircraft_log,
+    armax_log,
+    corrupt_file,
+    foreign_h5,
+    raised_log,
+)
 
 CHROMIUM = Path("/usr/bin/chromium")
-GRID = [(N, n) for N in (2, 4) for n in (2, 4)]
 DRAWN = ["03", "04", "06", "08", *[f"{k}" for k in range(9, 18)]]
 SKIPPED = ["05", "07"]
 SWEEP_METRICS = [
@@ -35,13 +41,12 @@ SWEEP_METRICS = [
 
 
 @pytest.fixture(scope="module")
-def sweep(tmp_path_factory):
+def sweep(tmp_path_factory, synthetic_sweep):
     """A sweep N in {2, 4} x n in {2, 4}, one turbulence run, one run that raised, a corrupt and a
     foreign log.h5, and leftovers of an earlier report; reported once."""
     root = tmp_path_factory.mktemp("sweep")
-    for N, n in GRID:  # two cases only, to keep the sweep figures (and the test) small
-        path = root / f"horizon={N},model.order={n}"
-        aircraft_log(path, horizon=N, order=n, K=40, cases=("adaptive", "fixed"))
+    # two cases only, to keep the sweep figures (and the test) small
+    synthetic_sweep(root, horizons=(2, 4), orders=(2, 4), K=40, cases=("adaptive", "fixed"))
     aircraft_log(root / "turbulence", disturbance="paper", K=40, overrides=["disturbance=paper"])
     raised_log(root / "horizon=20")
     corrupt_file(root / "corrupt")
@@ -177,6 +182,72 @@ def test_the_browser_check_sees_a_missing_image(sweep, tmp_path):
 
 
 # --------------------------------------------------------------------------------------------
+# a model-free case, another plant kind
+
+
+def _parameter_cells(md_row):
+    """The last twelve cells (a1..a4 b1..b4 d1..d4) of a Markdown row of the cases table."""
+    return [cell.strip() for cell in md_row.split("|")[1:-1]][-12:]
+
+
+def test_a_run_with_a_model_free_case_reports_it_with_empty_parameter_cells(tmp_path):
+    path = aircraft_log(tmp_path / "run", K=30, model_free=MODEL_FREE)
+    stream = io.StringIO()
+    assert report(path, stream=stream) == 0
+    out = tmp_path / "run" / "report"
+    cases = pd.read_csv(out / "tables" / "cases.csv", index_col=["run", "case"])
+    assert list(cases.index) == [("run", c) for c in ("adaptive", "fixed", "open_loop", "pid")]
+    params = [f"{p}{i}" for p in "abd" for i in (1, 2, 3, 4)]
+    assert list(cases.columns[-12:]) == params
+    assert cases.loc[("run", "pid"), params].isna().all()
+    assert cases.loc[("run", "adaptive"), params].notna().all()
+    assert np.isfinite(cases.loc[("run", "pid"), "rms_tracking_error"])
+    rows = {line.split("|")[2].strip(): line for line in
+            (out / "tables" / "cases.md").read_text().splitlines() if line.startswith("| run |")}  # fmt: skip
+    assert _parameter_cells(rows["pid"]) == [""] * 12
+    assert "" not in _parameter_cells(rows["adaptive"])
+    page = (out / "index.html").read_text()
+    assert "<th>pid</th>" in page
+    for name in ("fig09_tracking_error_adaptive", "fig13_estimated_a", "fig14_time_constants"):
+        assert (out / f"{name}.png").is_file(), name
+    text = stream.getvalue()
+    assert re.search(r"^pid\s+complete", text, flags=re.M), text
+
+
+def test_a_sweep_with_a_model_free_case_has_its_pivots_and_figure_panels(tmp_path, synthetic_sweep):
+    synthetic_sweep(tmp_path, horizons=(2, 4), orders=(2, 4), K=20, model_free=MODEL_FREE)
+    assert report(tmp_path, stream=io.StringIO()) == 0
+    out = tmp_path / "report"
+    jobs = pd.read_csv(out / "tables" / "jobs.csv", index_col="run")
+    assert (jobs["pid.status"] == "complete").all() and jobs["pid.rms_tracking_error"].notna().all()
+    assert "pid.time_constant_agreement" not in jobs
+    assert "adaptive.time_constant_agreement" in jobs  # computed from its time constants
+    for metric in SWEEP_METRICS:
+        for case in ("adaptive", "fixed", "open_loop", "pid"):
+            pivot = out / "tables" / f"pivot_{metric}_{case}.csv"
+            assert pivot.is_file() == (case != "pid" or metric != "time_constant_agreement"), pivot
+        for kind in ("vs_horizon", "vs_order", "heatmap"):
+            assert (out / f"sweep_{metric}_{kind}.png").is_file(), (metric, kind)
+    cases = pd.read_csv(out / "tables" / "cases.csv", index_col=["run", "case"])
+    pid = cases.xs("pid", level="case")
+    assert len(pid) == 4 and pid[["a1", "b2", "d4"]].isna().all(axis=None)
+    assert cases.xs("adaptive", level="case")[["a1", "b2"]].notna().all(axis=None)
+    page = (out / "index.html").read_text()
+    assert 'id="pivot_rms_tracking_error_pid"' in page
+    assert 'id="pivot_time_constant_agreement_pid"' not in page
+
+
+def test_a_jsbsim_log_with_a_nominal_trajectory_gets_figure_3(tmp_path):
+    aircraft_log(tmp_path / "run", K=20, plant_kind="jsbsim", config_kind="jsbsim")
+    stream = io.StringIO()
+    assert report(tmp_path / "run", stream=stream) == 0
+    out = tmp_path / "run" / "report"
+    for name in ("fig03_nominal_trajectory", "fig08_nominal_control_n4", "fig14_time_constants"):
+        assert (out / f"{name}.png").is_file(), name
+    assert "fig03" not in stream.getvalue()
+
+
+# --------------------------------------------------------------------------------------------
 # paths, formats and errors
 
 
@@ -221,9 +292,9 @@ def test_an_unknown_format_is_an_error_before_anything_is_written(tmp_path):
     assert not (tmp_path / "run" / "report").exists()
 
 
-def test_cli_writes_the_requested_formats_and_reports_a_bad_file_in_one_line(tmp_path):
+def test_cli_writes_the_requested_formats_and_reports_a_bad_file_in_one_line(tmp_path, msev):
     armax_log(tmp_path / "run", K=30, cases=("adaptive",))  # figures 9, 11 and 13 only
-    proc = run_cli("report", "run", "--format", "pdf,svg", "--out", "out", cwd=tmp_path)
+    proc = msev("report", "run", "--format", "pdf,svg", "--out", "out", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     out = tmp_path / "out"
     assert (out / "fig09_tracking_error_adaptive.pdf").is_file()
@@ -237,7 +308,7 @@ def test_cli_writes_the_requested_formats_and_reports_a_bad_file_in_one_line(tmp
         in lines
     )
     bad = corrupt_file(tmp_path / "bad.h5")
-    proc = run_cli("report", str(bad), cwd=tmp_path)
+    proc = msev("report", str(bad), cwd=tmp_path)
     assert proc.returncode != 0
     assert proc.stderr.strip().splitlines() == [f"msev: {bad}: not a readable HDF5 file (OSError)"]
 
@@ -259,12 +330,12 @@ def paper_jobs():
     return params, sweep_dir, subdir
 
 
-def test_the_paper_preset_is_one_sweep_of_exactly_four_runs():
+def test_the_paper_preset_is_one_sweep_of_exactly_four_runs(compose):
     params, sweep_dir, subdir = paper_jobs()
     assert params == {"paper.run": "nominal_n2,nominal_n20,closed_loop,turbulence"}
     assert sweep_dir == "runs/paper" and subdir == "closed_loop"  # ${paper.run} of the default
     jobs = {
-        run: config("+experiment=paper", f"paper.run={run}")
+        run: compose("+experiment=paper", f"paper.run={run}")
         for run in params["paper.run"].split(",")
     }
     got = {
@@ -281,11 +352,11 @@ def test_the_paper_preset_is_one_sweep_of_exactly_four_runs():
     assert all(c["model"]["order"] == 4 and c["noise"]["var"] == 50.0 for c in jobs.values())
 
 
-def test_the_paper_presets_runs_provide_every_figure_3_to_17(tmp_path):
+def test_the_paper_presets_runs_provide_every_figure_3_to_17(tmp_path, compose):
     params, _, _ = paper_jobs()
     logs = []
     for run in params["paper.run"].split(","):
-        c = config("+experiment=paper", f"paper.run={run}")
+        c = compose("+experiment=paper", f"paper.run={run}")
         path = aircraft_log(
             tmp_path / run, horizon=c["horizon"], order=c["model"]["order"],
             disturbance=c["disturbance"]["kind"], cases=c["cases"], K=20,

@@ -3,17 +3,19 @@
 
 from __future__ import annotations
 
-import h5py
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy import stats
 
 from msev_cli.log import read_log
 from msev_cli.report import figures as F
-from msev_cli.report.sweep import jobs_table, sweep_figures
+from msev_cli.report.sweep_factors import jobs_table
+from msev_cli.report.sweep_figures import sweep_figures
 from msev_cli.report.tables import Run
 
-from .synthetic_logs import aircraft_log, armax_log
+from .synthetic_logs import MODEL_FREE, aircraft_log, armax_log, raised_log
 
 K = 50
 
@@ -32,11 +34,6 @@ def logs(tmp_path_factory):
     return {k: read_log(p) for k, p in paths.items()}
 
 
-def h5(log, path):
-    with h5py.File(log.path, "r") as f:
-        return np.asarray(f[path][()], dtype=float)
-
-
 def xy(ax, i=0):
     return ax.lines[i].get_xydata()
 
@@ -50,7 +47,7 @@ def title(fig):
     return fig.get_suptitle().replace("\n", " ")
 
 
-def test_fig03_plots_z_nominal_against_x(logs):
+def test_fig03_plots_z_nominal_against_x(logs, h5):
     log = logs["n4"]
     fig = F.fig03(log)
     ax = only_axes(fig)
@@ -66,7 +63,7 @@ def test_fig03_plots_z_nominal_against_x(logs):
     ("draw", "key", "number", "N"),
     [(F.fig04, "n2", 4, 2), (F.fig05, "n20", 5, 20), (F.fig08, "n4", 8, 4)],
 )
-def test_nominal_control_figures_plot_delta_e_per_sample(logs, draw, key, number, N):
+def test_nominal_control_figures_plot_delta_e_per_sample(logs, draw, key, number, N, h5):
     log = logs[key]
     fig = draw(log)
     ax = only_axes(fig)
@@ -78,7 +75,7 @@ def test_nominal_control_figures_plot_delta_e_per_sample(logs, draw, key, number
 
 
 @pytest.mark.parametrize(("draw", "key", "number"), [(F.fig06, "n2", 6), (F.fig07, "n20", 7)])
-def test_deflection_figures_plot_z_minus_z_nominal(logs, draw, key, number):
+def test_deflection_figures_plot_z_minus_z_nominal(logs, draw, key, number, h5):
     log = logs[key]
     fig = draw(log)
     ax = only_axes(fig)
@@ -105,7 +102,9 @@ def test_a_nominal_figure_refuses_a_log_of_another_horizon(logs):
         (F.fig17, "turb", "adaptive", "du", r"correction $\delta_E$ [rad]", 17),
     ],
 )
-def test_closed_loop_figures_plot_the_case_series(logs, draw, key, case, dataset, ylabel, number):
+def test_closed_loop_figures_plot_the_case_series(
+    logs, draw, key, case, dataset, ylabel, number, h5
+):
     log = logs[key]
     fig = draw(log)
     ax = only_axes(fig)
@@ -114,7 +113,7 @@ def test_closed_loop_figures_plot_the_case_series(logs, draw, key, case, dataset
     assert title(fig).startswith(f"Figure {number}.")
 
 
-def test_fig09_and_fig11_on_the_linear_test_plant_use_its_units(logs):
+def test_fig09_and_fig11_on_the_linear_test_plant_use_its_units(logs, h5):
     log = logs["armax"]
     ax = only_axes(F.fig09(log))
     np.testing.assert_array_equal(xy(ax)[:, 1], h5(log, "cases/adaptive/tracking_error"))
@@ -130,7 +129,7 @@ def test_turbulence_figures_refuse_a_run_without_turbulence(logs):
 
 
 @pytest.mark.parametrize("key", ["n4", "n4o2"])
-def test_fig13_plots_each_estimated_a_parameter(logs, key):
+def test_fig13_plots_each_estimated_a_parameter(logs, key, h5):
     log = logs[key]
     n = 4 if key == "n4" else 2
     ax = only_axes(F.fig13(log))
@@ -142,7 +141,7 @@ def test_fig13_plots_each_estimated_a_parameter(logs, key):
     assert ax.get_xlabel() == "sample"
 
 
-def test_fig14_linearised_solid_armax_dashed_non_finite_as_gaps(logs):
+def test_fig14_linearised_solid_armax_dashed_non_finite_as_gaps(logs, h5):
     log = logs["n4o2"]
     fig = F.fig14(log)
     ax = only_axes(fig)
@@ -157,7 +156,7 @@ def test_fig14_linearised_solid_armax_dashed_non_finite_as_gaps(logs):
     assert "second-order ARMAX model (dashed)" in title(fig)  # n = 2 in this log
 
 
-def test_fig15_plots_the_v_component_of_the_gust(logs):
+def test_fig15_plots_the_v_component_of_the_gust(logs, h5):
     log = logs["turb"]
     ax = only_axes(F.fig15(log))
     np.testing.assert_array_equal(xy(ax), np.c_[np.arange(K), h5(log, "disturbance/gust")[:, 1]])
@@ -196,45 +195,80 @@ def test_select_returns_none_when_no_log_provides_a_figure(logs):
     assert spec[5].needs == "a run with horizon=20"
 
 
+def test_fig13_refuses_estimates_that_are_not_3n_wide(logs):
+    log = logs["n4"]
+    other = dataclasses.replace(log, config={**log.config, "model": {"order": 3}})
+    with pytest.raises(F.MissingData, match="has 12 columns, not 3n for model.order = 3"):
+        F.fig13(other)
+
+
+# --------------------------------------------------------------------------------------------
+# the plant kind is the log's
+
+
+CORRECTION_DELTA_E = r"correction $\delta_E$ [rad]"
+
+
+def test_the_correction_label_follows_the_logs_plant_kind(tmp_path):
+    no_config_kind = read_log(aircraft_log(tmp_path / "a", K=20, config_kind=None))
+    assert "kind" not in no_config_kind.config["plant"]
+    assert no_config_kind.attrs["plant_kind"] == "aircraft"
+    assert only_axes(F.fig11(no_config_kind)).get_ylabel() == CORRECTION_DELTA_E
+    # the attribute, not the config and not /nominal, says what the plant is
+    said_armax = read_log(aircraft_log(tmp_path / "b", K=20, plant_kind="armax"))
+    assert only_axes(F.fig11(said_armax)).get_ylabel() == r"correction $\Delta u$ [rad]"
+    # a log written before the attribute: the config's plant.kind (RunLog.plant_kind)
+    before = read_log(aircraft_log(tmp_path / "c", K=20, plant_kind=None))
+    assert "plant_kind" not in before.attrs
+    assert only_axes(F.fig11(before)).get_ylabel() == CORRECTION_DELTA_E
+    before = read_log(armax_log(tmp_path / "d", K=20, plant_kind=None))
+    assert only_axes(F.fig11(before)).get_ylabel() == r"correction $\Delta u$ [-]"
+
+
+def test_any_plant_kind_with_a_nominal_trajectory_gets_the_aircraft_figures(tmp_path, h5):
+    jsbsim = read_log(aircraft_log(tmp_path / "j", K=20, plant_kind="jsbsim", config_kind="jsbsim"))
+    armax = read_log(armax_log(tmp_path / "a", order=4, K=20))  # ties jsbsim but for /nominal
+    assert F.select(F.FIGURES_BY_NUMBER[3], [armax, jsbsim]) is jsbsim
+    ax = only_axes(F.fig03(jsbsim))
+    np.testing.assert_array_equal(xy(ax)[:, 0], h5(jsbsim, "nominal/x")[:, 9])
+    np.testing.assert_array_equal(xy(ax)[:, 1], h5(jsbsim, "nominal/z_desired"))
+    for number in (8, 9, 11, 13, 14):  # the log with a nominal trajectory first, as the aircraft
+        assert F.select(F.FIGURES_BY_NUMBER[number], [armax, jsbsim]) is jsbsim, number
+    assert only_axes(F.fig11(jsbsim)).get_ylabel() == CORRECTION_DELTA_E
+
+
+def test_the_no_nominal_hint_names_the_kinds_that_flew_without_one(tmp_path):
+    spec = F.FIGURES_BY_NUMBER[8]
+    armax = read_log(armax_log(tmp_path / "a", K=20))  # horizon 4, no /nominal
+    other = read_log(armax_log(tmp_path / "o", K=20, plant_kind="armax2"))
+    assert spec.missing([armax]) == (
+        "fig08 needs a run with horizon=4 (an aircraft run: plant=armax runs have no /nominal)"
+    )
+    assert spec.missing([other, armax]).endswith("plant=armax, plant=armax2 runs have no /nominal)")
+    raised = read_log(raised_log(tmp_path / "r", overrides=("horizon=20",)))  # raised before it
+    assert F.FIGURES_BY_NUMBER[5].missing([raised]) == "fig05 needs a run with horizon=20"
+
+
 # --------------------------------------------------------------------------------------------
 # sweep figures
 
 
 @pytest.fixture(scope="module")
-def sweep(tmp_path_factory):
+def sweep(tmp_path_factory, synthetic_sweep):
     root = tmp_path_factory.mktemp("sweepfigs")
-    runs = []
-    for N in (2, 4, 8):
-        for n in (2, 3):
-            for seed in (0, 1):
-                label = f"horizon={N},model.order={n},seed={seed}"
-                path = aircraft_log(
-                    root / label, horizon=N, order=n, seed=seed, K=30,
-                    overrides=[f"horizon={N}", f"model.order={n}", f"seed={seed}"],
-                )  # fmt: skip
-                runs.append(Run(label, path, read_log(path)))
+    runs = synthetic_sweep(root, horizons=(2, 4, 8), orders=(2, 3), seeds=(0, 1), K=30)
     jobs = jobs_table(runs)
     return runs, {name: fig for name, _, fig in sweep_figures(jobs)}
 
 
-def stored(runs, case, metric, N, n):
-    values = []
-    for run in runs:
-        cfg = run.log.config
-        if cfg["horizon"] == N and cfg["model"]["order"] == n:
-            with h5py.File(run.path, "r") as f:
-                values.append(float(f[f"metrics/{case}/{metric}"][()]))
-    return np.array(values)
-
-
-def test_sweep_metric_against_n_plots_the_mean_over_seeds_with_a_95_ci(sweep):
+def test_sweep_metric_against_n_plots_the_mean_over_seeds_with_a_95_ci(sweep, stored_metric):
     runs, figs = sweep
     fig = figs["sweep_rms_tracking_error_vs_horizon"]
     panels = {ax.get_title(): ax for ax in fig.axes if ax.get_title()}
     assert set(panels) == {"adaptive", "fixed", "open_loop"}
     ax = panels["fixed"]
     line = next(ln for ln in ax.lines if ln.get_label() == "n = 3")
-    values = [stored(runs, "fixed", "rms_tracking_error", N, 3) for N in (2, 4, 8)]
+    values = [stored_metric(runs, "fixed", "rms_tracking_error", N, 3) for N in (2, 4, 8)]
     np.testing.assert_allclose(line.get_xydata(), np.c_[[2, 4, 8], [v.mean() for v in values]])
     # the CI bars: mean +- t(0.975, 1) s / sqrt(2), two seeds per cell
     segments = [seg for coll in ax.collections for seg in coll.get_segments()]
@@ -250,7 +284,8 @@ def test_sweep_panels_do_not_magnify_differences_far_below_the_metric():
     # the open loop against N in a real sweep: 7.53836 m and 7.53824 m
     import pandas as pd
 
-    from msev_cli.report.sweep import MIN_SPAN, Pivot, _against, _heatmap
+    from msev_cli.report.sweep_aggregation import Pivot
+    from msev_cli.report.sweep_figures import MIN_SPAN, _against, _heatmap
 
     index = pd.Index([2, 4], name="horizon")
     flat = pd.DataFrame({2: [7.53836, 7.53824], 4: [7.53836, 7.53824]}, index=index)
@@ -283,23 +318,25 @@ def test_sweep_panels_do_not_magnify_differences_far_below_the_metric():
             assert not getattr(formatter, "get_offset", lambda: "")(), ax.get_title()
 
 
-def test_sweep_metric_against_order_has_one_line_per_horizon(sweep):
+def test_sweep_metric_against_order_has_one_line_per_horizon(sweep, stored_metric):
     runs, figs = sweep
     ax = next(a for a in figs["sweep_saturation_pct_vs_order"].axes if a.get_title() == "adaptive")
     labels = sorted(ln.get_label() for ln in ax.lines)
     assert labels == ["N = 2", "N = 4", "N = 8"]
     line = next(ln for ln in ax.lines if ln.get_label() == "N = 4")
-    expected = [100 * stored(runs, "adaptive", "saturation_fraction", 4, n).mean() for n in (2, 3)]
+    expected = [
+        100 * stored_metric(runs, "adaptive", "saturation_fraction", 4, n).mean() for n in (2, 3)
+    ]
     np.testing.assert_allclose(line.get_xydata(), np.c_[[2, 3], expected])
 
 
-def test_sweep_heatmap_holds_the_n_by_n_means(sweep):
+def test_sweep_heatmap_holds_the_n_by_n_means(sweep, stored_metric):
     runs, figs = sweep
     fig = figs["sweep_max_tracking_error_heatmap"]
     ax = next(a for a in fig.axes if a.get_title() == "adaptive")
     grid = np.asarray(ax.images[0].get_array(), dtype=float)
     expected = [
-        [stored(runs, "adaptive", "max_tracking_error", N, n).mean() for n in (2, 3)]
+        [stored_metric(runs, "adaptive", "max_tracking_error", N, n).mean() for n in (2, 3)]
         for N in (2, 4, 8)
     ]
     np.testing.assert_allclose(grid, expected)
@@ -313,3 +350,21 @@ def test_no_sweep_figures_when_nothing_but_the_seed_varies(tmp_path):
         path = aircraft_log(tmp_path / f"seed={seed}", seed=seed, K=20, overrides=[f"seed={seed}"])
         runs.append(Run(f"seed={seed}", path, read_log(path)))
     assert sweep_figures(jobs_table(runs)) == []
+
+
+def test_a_model_free_case_has_a_panel_in_the_figures_of_the_metrics_it_has(
+    tmp_path, synthetic_sweep, stored_metric
+):
+    runs = synthetic_sweep(
+        tmp_path, horizons=(2, 4), orders=(2, 3), K=20, model_free=MODEL_FREE, tc_agreement=True
+    )
+    figs = {name: fig for name, _, fig in sweep_figures(jobs_table(runs))}
+    panels = {ax.get_title(): ax for ax in figs["sweep_rms_tracking_error_vs_horizon"].axes}
+    assert list(panels) == ["adaptive", "fixed", "open_loop", "pid"]
+    line = next(ln for ln in panels["pid"].lines if ln.get_label() == "n = 3")
+    expected = [stored_metric(runs, "pid", "rms_tracking_error", N, 3)[0] for N in (2, 4)]
+    np.testing.assert_allclose(line.get_xydata(), np.c_[[2, 4], expected])
+    heat = figs["sweep_time_constant_agreement_heatmap"]
+    assert [ax.get_title() for ax in heat.axes if ax.images] == ["adaptive", "fixed", "open_loop"]
+    vs_order = figs["sweep_time_constant_agreement_vs_order"]
+    assert [ax.get_title() for ax in vs_order.axes] == ["adaptive", "fixed", "open_loop"]
