@@ -165,12 +165,6 @@ def propeller(va, delta_t, rho, params):
 
 
 @njit(cache=True)
-def lift_coefficient(alpha, params):
-    """Static lift coefficient ``C_L(alpha)`` with the stall blend; see :func:`_lift_coefficient`."""
-    return _lift_coefficient(alpha, np.sin(alpha), np.cos(alpha), params)
-
-
-@njit(cache=True)
 def _lift_coefficient(alpha, sa, ca, params):
     """Static lift coefficient with the sigmoid stall blend (Beard & McLain, eq. 4.9).
 

@@ -15,8 +15,8 @@ from msev_cli.errors import SimulationFailure
 
 from . import aerosonde, integrate
 from . import aircraft_config as _config
-from . import params as pi
 from .linearize import airframe_jacobians, closed_loop_jacobians, discretize
+from .params import SATURATION, THROTTLE_REF, G
 from .state import DA, DE, DR, N_INPUTS, N_STATES, PHI, THETA, U, V, W
 from .trim import TrimResult, trim
 
@@ -73,7 +73,7 @@ class Aircraft:
         self.config = config
         self.name = str(config["name"])
         self.params = params
-        self.saturation = float(params[pi.SATURATION])
+        self.saturation = float(params[SATURATION])
         self.dt_sub = float(config["dt_sub"])
         self.sample_time = float(sample_time)
         self.n_sub = self.n_substeps(sample_time)
@@ -106,7 +106,7 @@ class Aircraft:
                 if at == level.airspeed
                 else trim(params, at, float(tcfg["altitude"]), key="plant.thrust").throttle
             )
-        params[pi.THROTTLE_REF] = ref
+        params[THROTTLE_REF] = ref
         return cls(cfg, params, level, sample_time=T)
 
     def n_substeps(self, T):
@@ -117,7 +117,7 @@ class Aircraft:
     @property
     def throttle_ref(self):
         """Reference throttle of the thrust rule (the trim throttle unless configured)."""
-        return float(self.params[pi.THROTTLE_REF])
+        return float(self.params[THROTTLE_REF])
 
     def __repr__(self):
         return (
@@ -190,7 +190,7 @@ class Aircraft:
         force = np.array([fx, fy, fz])
         if gravity:
             mass = integrate.mass_properties(float(t), self.params)[0]
-            g = self.params[pi.G]
+            g = self.params[G]
             phi, theta = x[PHI], x[THETA]
             force += (
                 mass

@@ -13,50 +13,50 @@ import numpy as np
 
 from msev_cli.errors import ConfigError
 
-from . import params as pi
+from . import params as layout
 
 PREFIX = "plant"
 
 _AERO_KEYS = {
-    "C_L_0": pi.CL_0,
-    "C_L_alpha": pi.CL_ALPHA,
-    "C_L_q": pi.CL_Q,
-    "C_L_delta_e": pi.CL_DE,
-    "C_D_p": pi.CD_P,
-    "C_D_q": pi.CD_Q,
-    "C_D_delta_e": pi.CD_DE,
-    "C_m_0": pi.CM_0,
-    "C_m_alpha": pi.CM_ALPHA,
-    "C_m_q": pi.CM_Q,
-    "C_m_delta_e": pi.CM_DE,
-    "C_Y_0": pi.CY_0,
-    "C_Y_beta": pi.CY_BETA,
-    "C_Y_p": pi.CY_P,
-    "C_Y_r": pi.CY_R,
-    "C_Y_delta_a": pi.CY_DA,
-    "C_Y_delta_r": pi.CY_DR,
-    "C_ell_0": pi.CELL_0,
-    "C_ell_beta": pi.CELL_BETA,
-    "C_ell_p": pi.CELL_P,
-    "C_ell_r": pi.CELL_R,
-    "C_ell_delta_a": pi.CELL_DA,
-    "C_ell_delta_r": pi.CELL_DR,
-    "C_n_0": pi.CN_0,
-    "C_n_beta": pi.CN_BETA,
-    "C_n_p": pi.CN_P,
-    "C_n_r": pi.CN_R,
-    "C_n_delta_a": pi.CN_DA,
-    "C_n_delta_r": pi.CN_DR,
+    "C_L_0": layout.CL_0,
+    "C_L_alpha": layout.CL_ALPHA,
+    "C_L_q": layout.CL_Q,
+    "C_L_delta_e": layout.CL_DE,
+    "C_D_p": layout.CD_P,
+    "C_D_q": layout.CD_Q,
+    "C_D_delta_e": layout.CD_DE,
+    "C_m_0": layout.CM_0,
+    "C_m_alpha": layout.CM_ALPHA,
+    "C_m_q": layout.CM_Q,
+    "C_m_delta_e": layout.CM_DE,
+    "C_Y_0": layout.CY_0,
+    "C_Y_beta": layout.CY_BETA,
+    "C_Y_p": layout.CY_P,
+    "C_Y_r": layout.CY_R,
+    "C_Y_delta_a": layout.CY_DA,
+    "C_Y_delta_r": layout.CY_DR,
+    "C_ell_0": layout.CELL_0,
+    "C_ell_beta": layout.CELL_BETA,
+    "C_ell_p": layout.CELL_P,
+    "C_ell_r": layout.CELL_R,
+    "C_ell_delta_a": layout.CELL_DA,
+    "C_ell_delta_r": layout.CELL_DR,
+    "C_n_0": layout.CN_0,
+    "C_n_beta": layout.CN_BETA,
+    "C_n_p": layout.CN_P,
+    "C_n_r": layout.CN_R,
+    "C_n_delta_a": layout.CN_DA,
+    "C_n_delta_r": layout.CN_DR,
 }
 _AERO_UNUSED = ("C_D_0", "C_D_alpha")
 
 _PROP_KEYS = {
-    "C_Q0": pi.CQ_0,
-    "C_Q1": pi.CQ_1,
-    "C_Q2": pi.CQ_2,
-    "C_T0": pi.CT_0,
-    "C_T1": pi.CT_1,
-    "C_T2": pi.CT_2,
+    "C_Q0": layout.CQ_0,
+    "C_Q1": layout.CQ_1,
+    "C_Q2": layout.CQ_2,
+    "C_T0": layout.CT_0,
+    "C_T1": layout.CT_1,
+    "C_T2": layout.CT_2,
 }
 
 # (subsection, key) -> rule; the rules are checked by _check below.
@@ -133,12 +133,12 @@ def _check(key, value, rule):
             raise ConfigError(key, value, "must be true or false")
         return
     if rule == "thrust_rule":
-        if value not in pi.THRUST_RULES:
-            raise ConfigError(key, value, f"must be one of {sorted(pi.THRUST_RULES)}")
+        if value not in layout.THRUST_RULES:
+            raise ConfigError(key, value, f"must be one of {sorted(layout.THRUST_RULES)}")
         return
     if rule == "atmosphere":
-        if value not in pi.ATMOSPHERES:
-            raise ConfigError(key, value, f"must be one of {sorted(pi.ATMOSPHERES)}")
+        if value not in layout.ATMOSPHERES:
+            raise ConfigError(key, value, f"must be one of {sorted(layout.ATMOSPHERES)}")
         return
     if rule == "throttle_or_null":
         if value is None:
@@ -256,54 +256,61 @@ def pack(section, throttle_ref=None):
     ndarray, shape (N_PARAMS,)
     """
     cfg = to_dict(section)
-    p = np.zeros(pi.N_PARAMS)
-    p[pi.MASS] = cfg["mass"]
-    p[pi.MASS_RATE] = cfg["mass_rate"]
-    p[pi.MASS_MIN] = cfg["mass_min"]
+    p = np.zeros(layout.N_PARAMS)
+    p[layout.MASS] = cfg["mass"]
+    p[layout.MASS_RATE] = cfg["mass_rate"]
+    p[layout.MASS_MIN] = cfg["mass_min"]
     inertia = cfg["inertia"]
-    p[pi.JX], p[pi.JY], p[pi.JZ], p[pi.JXZ] = (inertia[k] for k in ("Jx", "Jy", "Jz", "Jxz"))
-    p[pi.RHO] = cfg["rho"]
-    p[pi.G] = cfg["g"]
-    p[pi.ATMOSPHERE] = pi.ATMOSPHERES[cfg["atmosphere"]]
-    p[pi.H_REF] = cfg["trim"]["altitude"]
+    p[layout.JX], p[layout.JY], p[layout.JZ], p[layout.JXZ] = (
+        inertia[k] for k in ("Jx", "Jy", "Jz", "Jxz")
+    )
+    p[layout.RHO] = cfg["rho"]
+    p[layout.G] = cfg["g"]
+    p[layout.ATMOSPHERE] = layout.ATMOSPHERES[cfg["atmosphere"]]
+    p[layout.H_REF] = cfg["trim"]["altitude"]
     geo = cfg["geometry"]
-    p[pi.S], p[pi.B], p[pi.C], p[pi.E_OSWALD] = geo["S"], geo["b"], geo["c"], geo["e"]
-    p[pi.AR] = geo["b"] ** 2 / geo["S"]
+    p[layout.S], p[layout.B], p[layout.C], p[layout.E_OSWALD] = (
+        geo["S"],
+        geo["b"],
+        geo["c"],
+        geo["e"],
+    )
+    p[layout.AR] = geo["b"] ** 2 / geo["S"]
     aero = cfg["aero"]
     for name, index in _AERO_KEYS.items():
         p[index] = aero[name]
-    p[pi.STALL_M] = aero["stall_M"]
-    p[pi.STALL_ALPHA0] = aero["stall_alpha0"]
+    p[layout.STALL_M] = aero["stall_M"]
+    p[layout.STALL_ALPHA0] = aero["stall_alpha0"]
     prop = cfg["propeller"]
-    p[pi.D_PROP] = prop["D"]
+    p[layout.D_PROP] = prop["D"]
     kv = 60.0 / (2.0 * math.pi * prop["KV_rpm"])
-    p[pi.K_V] = kv
-    p[pi.K_Q] = kv
-    p[pi.R_MOTOR] = prop["R_motor"]
-    p[pi.I_0] = prop["i0"]
-    p[pi.V_MAX] = prop["V_max"]
+    p[layout.K_V] = kv
+    p[layout.K_Q] = kv
+    p[layout.R_MOTOR] = prop["R_motor"]
+    p[layout.I_0] = prop["i0"]
+    p[layout.V_MAX] = prop["V_max"]
     for name, index in _PROP_KEYS.items():
         p[index] = prop[name]
-    p[pi.TORQUE_ON] = 1.0 if cfg["torque"] else 0.0
-    p[pi.SATURATION] = cfg["saturation"]
+    p[layout.TORQUE_ON] = 1.0 if cfg["torque"] else 0.0
+    p[layout.SATURATION] = cfg["saturation"]
     thrust = cfg["thrust"]
-    p[pi.THRUST_RULE] = pi.THRUST_RULES[thrust["rule"]]
+    p[layout.THRUST_RULE] = layout.THRUST_RULES[thrust["rule"]]
     ref = thrust["throttle_ref"] if throttle_ref is None else throttle_ref
-    p[pi.THROTTLE_REF] = np.nan if ref is None else ref
-    p[pi.AIRSPEED_REF] = thrust["airspeed_ref"]
-    p[pi.K_AIRSPEED] = thrust["gain"]
-    p[pi.THROTTLE_MIN] = thrust["throttle_min"]
-    p[pi.THROTTLE_MAX] = thrust["throttle_max"]
+    p[layout.THROTTLE_REF] = np.nan if ref is None else ref
+    p[layout.AIRSPEED_REF] = thrust["airspeed_ref"]
+    p[layout.K_AIRSPEED] = thrust["gain"]
+    p[layout.THROTTLE_MIN] = thrust["throttle_min"]
+    p[layout.THROTTLE_MAX] = thrust["throttle_max"]
     lat = cfg["lateral"]
-    p[pi.LAT_ON] = 1.0 if lat["enabled"] else 0.0
-    p[pi.K_PHI] = lat["k_phi"]
-    p[pi.K_P] = lat["k_p"]
-    p[pi.K_Y] = lat["k_y"]
-    p[pi.K_YDOT] = lat["k_ydot"]
-    p[pi.K_R] = lat["k_r"]
-    p[pi.PHI_CMD_MAX] = lat["phi_cmd_max"]
+    p[layout.LAT_ON] = 1.0 if lat["enabled"] else 0.0
+    p[layout.K_PHI] = lat["k_phi"]
+    p[layout.K_P] = lat["k_p"]
+    p[layout.K_Y] = lat["k_y"]
+    p[layout.K_YDOT] = lat["k_ydot"]
+    p[layout.K_R] = lat["k_r"]
+    p[layout.PHI_CMD_MAX] = lat["phi_cmd_max"]
     dom = cfg["domain"]
-    p[pi.MIN_AIRSPEED] = dom["min_airspeed"]
-    p[pi.MAX_THETA] = math.radians(dom["max_theta_deg"])
-    p[pi.MAX_ALPHA] = dom["max_alpha"]
+    p[layout.MIN_AIRSPEED] = dom["min_airspeed"]
+    p[layout.MAX_THETA] = math.radians(dom["max_theta_deg"])
+    p[layout.MAX_ALPHA] = dom["max_alpha"]
     return p

@@ -15,8 +15,24 @@ import scipy.linalg
 from numba import njit
 
 from ..cache import drop_stale_kernels
-from . import params as pi
 from .integrate import airframe_derivatives, applied_inputs, ground_track_rate, lateral_loop
+from .params import (
+    AIRSPEED_REF,
+    K_AIRSPEED,
+    K_P,
+    K_PHI,
+    K_R,
+    K_Y,
+    K_YDOT,
+    LAT_ON,
+    PHI_CMD_MAX,
+    SATURATION,
+    THROTTLE_MAX,
+    THROTTLE_MIN,
+    THROTTLE_REF,
+    THRUST_RULE,
+    THRUST_RULES,
+)
 from .state import DA, DE, DR, N_INPUTS, N_STATES, PHI, P, R, U, V, W, Y
 
 _H = 1e-30
@@ -102,20 +118,20 @@ def closed_loop_jacobians(params, x, u_cmd, wind=None, t=0.0):
     wind = np.zeros(3) if wind is None else np.asarray(wind, dtype=float)
     da, de, dr, dt = applied_inputs(x, u_cmd, wind, params)
     A, B, b_t = airframe_jacobians(params, x, [da, de, dr], dt, wind, t)
-    sat = params[pi.SATURATION]
+    sat = params[SATURATION]
 
     dlat = np.zeros((N_INPUTS, N_STATES))
-    if params[pi.LAT_ON] != 0.0:
-        phi_max = params[pi.PHI_CMD_MAX]
-        phi_cmd_raw = -params[pi.K_Y] * x[Y] - params[pi.K_YDOT] * ground_track_rate(x)
+    if params[LAT_ON] != 0.0:
+        phi_max = params[PHI_CMD_MAX]
+        phi_cmd_raw = -params[K_Y] * x[Y] - params[K_YDOT] * ground_track_rate(x)
         dphi_cmd = np.zeros(N_STATES)
         if -phi_max < phi_cmd_raw < phi_max:
-            dphi_cmd[Y] = -params[pi.K_Y]
-            dphi_cmd -= params[pi.K_YDOT] * A[Y]  # d(dY/dt)/dx is the Y row of A: kinematics
-        dlat[DA] = params[pi.K_PHI] * dphi_cmd
-        dlat[DA, PHI] -= params[pi.K_PHI]
-        dlat[DA, P] -= params[pi.K_P]
-        dlat[DR, R] = params[pi.K_R]
+            dphi_cmd[Y] = -params[K_Y]
+            dphi_cmd -= params[K_YDOT] * A[Y]  # d(dY/dt)/dx is the Y row of A: kinematics
+        dlat[DA] = params[K_PHI] * dphi_cmd
+        dlat[DA, PHI] -= params[K_PHI]
+        dlat[DA, P] -= params[K_P]
+        dlat[DR, R] = params[K_R]
     lat_a, lat_r = lateral_loop(x, params)
     s = np.diag(
         [
@@ -127,14 +143,14 @@ def closed_loop_jacobians(params, x, u_cmd, wind=None, t=0.0):
     A_cl = A + B @ s @ dlat
     B_cl = B @ s
 
-    if params[pi.THRUST_RULE] == pi.THRUST_RULES["autothrottle"]:
-        raw = params[pi.THROTTLE_REF]
+    if params[THRUST_RULE] == THRUST_RULES["autothrottle"]:
+        raw = params[THROTTLE_REF]
         ur, vr, wr = x[U] - wind[0], x[V] - wind[1], x[W] - wind[2]
         va = np.sqrt(ur * ur + vr * vr + wr * wr)
-        raw += params[pi.K_AIRSPEED] * (params[pi.AIRSPEED_REF] - va)
-        if params[pi.THROTTLE_MIN] < raw < params[pi.THROTTLE_MAX]:
+        raw += params[K_AIRSPEED] * (params[AIRSPEED_REF] - va)
+        if params[THROTTLE_MIN] < raw < params[THROTTLE_MAX]:
             dthr = np.zeros(N_STATES)
-            dthr[[U, V, W]] = -params[pi.K_AIRSPEED] * np.array([ur, vr, wr]) / va
+            dthr[[U, V, W]] = -params[K_AIRSPEED] * np.array([ur, vr, wr]) / va
             A_cl = A_cl + np.outer(b_t, dthr)
     return A_cl, B_cl
 

@@ -33,8 +33,8 @@ from scipy.optimize import least_squares, root
 
 from msev_cli.errors import ConfigError
 
-from . import params as pi
 from .integrate import airframe_derivatives
+from .params import SATURATION
 from .state import DA, DE, DR, N_STATES, THETA, U, V, W, Z
 
 
@@ -168,7 +168,7 @@ def trim(params, airspeed, altitude, gamma=0.0, t=0.0, *, method="exact", key="p
         raise ConfigError(
             f"{key}.airspeed", airspeed, f"trim needs throttle {dt:.4f}, outside [0, 1]"
         )
-    sat = params[pi.SATURATION]
+    sat = params[SATURATION]
     if max(abs(de), abs(da), abs(dr)) > sat:
         raise ConfigError(
             f"{key}.airspeed",
