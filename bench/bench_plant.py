@@ -27,12 +27,12 @@ TOL = 1e-6
 
 
 @njit(cache=False)
-def _rhs_loop(n, x, u, wind, params):
+def _rhs_loop(n, x, u, params, wind):
     out = np.empty(12)
     acc = 0.0
     for i in range(n):
         x[st.Q] = 0.1 + 1e-9 * i  # defeat loop-invariant hoisting
-        integrate.closed_derivatives(x, u, wind, 0.0, params, out)
+        integrate.closed_derivatives(0.0, x, u, params, wind, out)
         acc += out[st.W]
     return acc
 
@@ -62,15 +62,15 @@ def main():
     n_sub = plant.n_sub
 
     def rhs_numba(t, x):
-        return plant.closed_derivatives(x, u, wind, t)
+        return plant.closed_derivatives(t, x, u, wind)
 
     def rhs_numpy(t, x):
-        return numpy_model.closed_derivatives(p, x, u, wind, t)
+        return numpy_model.closed_derivatives(t, x, u, p, wind)
 
     ref = solve_ivp(rhs_numba, (0, T), x0, method="DOP853", rtol=1e-13, atol=1e-13).y[:, -1]
-    x_msev = integrate.step(x0, u, T, n_sub, 0.0, wind, p)  # also warms the compiled code
+    x_msev = integrate.step(0.0, x0, u, p, wind, T, n_sub)  # also warms the compiled code
     err_msev = rel_err(x_msev, ref)
-    t_msev = best_time(lambda: integrate.step(x0, u, T, n_sub, 0.0, wind, p), 7, 200)
+    t_msev = best_time(lambda: integrate.step(0.0, x0, u, p, wind, T, n_sub), 7, 200)
 
     baselines = []
     for atol in (1e-6, 1e-10):
@@ -81,9 +81,9 @@ def main():
             5,
         )
         baselines.append((atol, sol.nfev, rel_err(sol.y[:, -1], ref), t_ivp))
-    _rhs_loop(10, x0.copy(), u, wind, p)
+    _rhs_loop(10, x0.copy(), u, p, wind)
     n_eval = 200_000
-    t_rhs = best_time(lambda: _rhs_loop(n_eval, x0.copy(), u, wind, p), 5, 1) / n_eval
+    t_rhs = best_time(lambda: _rhs_loop(n_eval, x0.copy(), u, p, wind), 5, 1) / n_eval
     t_rhs_numpy = best_time(lambda: rhs_numpy(0.0, x0), 5, 200)
 
     print(f"one sample T = {T} s, closed loop (autothrottle + lateral loop), gusts (1, 1.5, -0.5)")

@@ -54,7 +54,7 @@ def identify_prior(aircraft, nominal, T, order, samples, dither_std, seed, p0=10
     dither = dither_std * rng.standard_normal(P)
     u = nominal.u[:P].copy()
     u[:, st.DE] = np.clip(u[:, st.DE] + dither, -aircraft.saturation, aircraft.saturation)
-    x = aircraft.simulate(nominal.x[0], u, T)
+    x = aircraft.simulate(0.0, nominal.x[0], u, T=T)
     y = x[:P, st.Z] - nominal.x[:P, st.Z]
     du = u[:, st.DE] - nominal.u[:P, st.DE]
     theta, _ = estimate(y, du, order, p0=p0)
@@ -68,7 +68,7 @@ def linearized_time_constants(aircraft, nominal, T):
     for k in range(K):
         if not np.all(np.isfinite(nominal.x[k])):
             break
-        A, B = aircraft.linearize(nominal.x[k], nominal.u[k], t=k * T, closed_loop=True)
+        A, B = aircraft.linearize(k * T, nominal.x[k], nominal.u[k], closed_loop=True)
         tau[k] = dominant_time_constant_continuous(A, B)
     return tau
 

@@ -76,7 +76,7 @@ import numpy as np
 from msev_cli.plant import load, state
 ac = load("aerosonde")
 x = np.zeros(12); x[state.U] = 25.0; x[state.Z] = -100.0
-print(repr(ac.derivatives(x, [0.0, -0.1, 0.0]).tolist()))
+print(repr(ac.derivatives(0.0, x, [0.0, -0.1, 0.0]).tolist()))
 """
 
 

@@ -133,7 +133,7 @@ def test_nominal_state_follows_the_plant(short_run, aircraft):
     r = short_run
     n_sub = aircraft.n_substeps(T)
     for k in (0, 37, len(r.u) - 1):
-        x1 = integrate.step(r.x[k], r.u[k], T, n_sub, k * T, np.zeros(3), aircraft.params)
+        x1 = integrate.step(k * T, r.x[k], r.u[k], aircraft.params, np.zeros(3), T, n_sub)
         assert np.array_equal(x1, r.x[k + 1])
 
 

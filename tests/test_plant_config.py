@@ -88,10 +88,10 @@ def test_bad_sample_time():
     x = plant.trim().x
     for T in (0.0, -0.5, float("nan")):
         with pytest.raises(ConfigError, match="sampling period") as info:
-            plant.step(x, [0, 0, 0], T)
+            plant.step(0.0, x, [0, 0, 0], T=T)
         assert info.value.key == "T"
     with pytest.raises(ConfigError) as info:
-        plant.step(x, [0, 0, 0], 0.005)  # dt_sub = 0.01 > T
+        plant.step(0.0, x, [0, 0, 0], T=0.005)  # dt_sub = 0.01 > T
     assert info.value.key == "plant.dt_sub"
     with pytest.raises(ConfigError) as info:
         validate(load_config(), T=0.005, T_key="controller.T")
@@ -108,6 +108,6 @@ def test_bad_sample_time():
 def test_bad_vector_shapes():
     plant = load()
     with pytest.raises(ValueError, match="x must have 12"):
-        plant.derivatives(np.zeros(11), np.zeros(3))
+        plant.derivatives(0.0, np.zeros(11), np.zeros(3))
     with pytest.raises(ValueError, match="u must have 3"):
-        plant.derivatives(np.zeros(st.N_STATES), np.zeros(2))
+        plant.derivatives(0.0, np.zeros(st.N_STATES), np.zeros(2))

@@ -34,13 +34,14 @@ def test_one_sample_matches_solve_ivp(plant):
     T = 0.5
     steps = []
     for t0 in (0.0, 100.0):
-        rhs = lambda t, x: burning.closed_derivatives(x, u, wind, t)  # noqa: E731
-        ref = solve_ivp(rhs, (t0, t0 + T), x0, method="RK45", rtol=1e-10, atol=1e-10).y[:, -1]
-        x1 = integrate.step(x0, u, T, burning.n_sub, t0, wind, burning.params)
+        # the plant's (t, x, u, ...) order is solve_ivp's fun(t, y, *args)
+        ref = solve_ivp(burning.closed_derivatives, (t0, t0 + T), x0, method="RK45", args=(u, wind),
+                        rtol=1e-10, atol=1e-10).y[:, -1]  # fmt: skip
+        x1 = integrate.step(t0, x0, u, burning.params, wind, T, burning.n_sub)
         err = np.max(np.abs(x1 - ref) / np.maximum(np.abs(ref), 1.0))
         assert err <= 1e-6
         # and the error shrinks like h^4: a 5x coarser substep is clearly worse
-        coarse = integrate.step(x0, u, T, max(1, burning.n_sub // 5), t0, wind, burning.params)
+        coarse = integrate.step(t0, x0, u, burning.params, wind, T, max(1, burning.n_sub // 5))
         assert np.max(np.abs(coarse - ref) / np.maximum(np.abs(ref), 1.0)) > 1e-6
         steps.append(x1)
     assert not np.array_equal(steps[0], steps[1])
@@ -57,11 +58,11 @@ def test_simulation_matches_solve_ivp_over_many_samples():
     u = np.tile([0.0, tr.u[st.DE], 0.0], (k, 1))
     u[:, st.DE] += 0.02 * rng.standard_normal(k)
     wind = 0.8 * rng.standard_normal((k, 3))
-    traj = plant.simulate(tr.x, u, T, wind_seq=wind)
+    traj = plant.simulate(0.0, tr.x, u, wind, T=T)
     x = tr.x.copy()
     for i in range(k):
-        rhs = lambda t, x, i=i: plant.closed_derivatives(x, u[i], wind[i], t)  # noqa: E731
-        x = solve_ivp(rhs, (i * T, (i + 1) * T), x, rtol=1e-10, atol=1e-10).y[:, -1]
+        x = solve_ivp(plant.closed_derivatives, (i * T, (i + 1) * T), x, args=(u[i], wind[i]),
+                      rtol=1e-10, atol=1e-10).y[:, -1]  # fmt: skip
     assert np.max(np.abs(traj[-1] - x) / np.maximum(np.abs(x), 1.0)) <= k * 1e-6
 
 
@@ -70,27 +71,27 @@ def test_step_is_numba_callable_and_consistent(plant):
     from numba import njit
 
     @njit
-    def ten_steps(x, u, T, n_sub, wind, params):
+    def ten_steps(x, u, params, wind, T, n_sub):
         for k in range(10):
-            x = integrate.step(x, u, T, n_sub, k * T, wind, params)
+            x = integrate.step(k * T, x, u, params, wind, T, n_sub)
             if integrate.domain_error(x, params) != 0:
                 return x
         return x
 
     x0, u, wind = disturbed_start(plant)
-    a = ten_steps(x0, u, 0.5, plant.n_sub, wind, plant.params)
-    traj = plant.simulate(x0, np.tile(u, (10, 1)), 0.5, wind_seq=np.tile(wind, (10, 1)))
+    a = ten_steps(x0, u, plant.params, wind, 0.5, plant.n_sub)
+    traj = plant.simulate(0.0, x0, np.tile(u, (10, 1)), np.tile(wind, (10, 1)), T=0.5)
     np.testing.assert_array_equal(a, traj[-1])
     b = x0
     for k in range(10):
-        b = plant.step(b, u, 0.5, t=k * 0.5, wind=wind)
+        b = plant.step(k * 0.5, b, u, wind, T=0.5)
     np.testing.assert_array_equal(a, b)
 
 
 def test_saturation_inside_step(plant):
     tr = plant.trim()
-    at_limit = plant.step(tr.x, [0.0, 0.25, 0.0], 0.5)
-    beyond = plant.step(tr.x, [0.0, 3.0, 0.0], 0.5)
+    at_limit = plant.step(0.0, tr.x, [0.0, 0.25, 0.0], T=0.5)
+    beyond = plant.step(0.0, tr.x, [0.0, 3.0, 0.0], T=0.5)
     np.testing.assert_array_equal(at_limit, beyond)
     u, throttle = plant.applied_inputs(tr.x, [1.0, -1.0, -1.0])
     assert np.all(np.abs(u) <= 0.25) and 0.0 <= throttle <= 1.0
@@ -100,12 +101,12 @@ def test_compiled_step_is_cached_on_disk(plant):
     """A fresh interpreter loads step from the on-disk cache instead of compiling it."""
     assert type(integrate.step._cache).__name__ == "FunctionCache"
     tr = plant.trim()  # compile (or load) it here first, with the types the subprocess uses
-    integrate.step(tr.x, tr.u, 0.5, plant.n_sub, 0.0, np.zeros(3), plant.params)
+    integrate.step(0.0, tr.x, tr.u, plant.params, np.zeros(3), 0.5, plant.n_sub)
     code = (
         "import numpy as np\n"
         "from msev_cli.plant import integrate, load\n"
         "p = load('aerosonde'); tr = p.trim()\n"
-        "integrate.step(tr.x, tr.u, 0.5, p.n_sub, 0.0, np.zeros(3), p.params)\n"
+        "integrate.step(0.0, tr.x, tr.u, p.params, np.zeros(3), 0.5, p.n_sub)\n"
         "print(sum(integrate.step.stats.cache_misses.values()),"
         " sum(integrate.step.stats.cache_hits.values()))\n"
     )
@@ -139,23 +140,23 @@ def test_failure_reports_step_and_reason(plant):
     k = 200
     # full nose-down elevator: a dive through theta = -85 deg after a few samples
     with pytest.raises(SimulationFailure, match="theta") as info:
-        plant.simulate(tr.x, np.tile([0.0, 0.25, 0.0], (k, 1)), 0.5)
+        plant.simulate(0.0, tr.x, np.tile([0.0, 0.25, 0.0], (k, 1)), T=0.5)
     assert 0 < info.value.step < k
     assert np.all(np.isfinite(info.value.trajectory[: info.value.step + 1]))
     # a NaN in the wind at sample 50: reported at sample 51, not propagated silently
     wind = np.zeros((k, 3))
     wind[50, 1] = np.nan
     with pytest.raises(SimulationFailure, match="NaN") as info:
-        plant.simulate(tr.x, np.tile(tr.u * [0, 1, 0], (k, 1)), 0.5, wind_seq=wind)
+        plant.simulate(0.0, tr.x, np.tile(tr.u * [0, 1, 0], (k, 1)), wind, T=0.5)
     assert info.value.step == 51
     # a start below the minimum airspeed fails at step 0
     x0 = tr.x.copy()
     x0[st.U] = 4.0
     with pytest.raises(SimulationFailure, match="min_airspeed") as info:
-        plant.simulate(x0, np.tile(tr.u, (3, 1)), 0.5)
+        plant.simulate(0.0, x0, np.tile(tr.u, (3, 1)), T=0.5)
     assert info.value.step == 0
     # Aircraft.step checks too
     x0 = tr.x.copy()
     x0[st.THETA] = np.radians(88.0)
     with pytest.raises(SimulationFailure, match="theta"):
-        plant.step(x0, tr.u, 0.5)
+        plant.step(0.0, x0, tr.u, T=0.5)

@@ -44,7 +44,7 @@ def run(plant, wind, symmetric=False):
     u = np.zeros((K, 3))
     u[:, st.DE] = tr.u[st.DE]  # delta_A = delta_R = 0, as in the paper
     try:
-        return plant.simulate(x0, u, T, wind_seq=wind), None
+        return plant.simulate(0.0, x0, u, wind, T=T), None
     except SimulationFailure as err:
         return err.trajectory, err
 
@@ -93,7 +93,7 @@ def test_spiral_eigenvalue_and_closed_loop_stability():
     and flight-path angles of -0.1..0.1 rad."""
     plant = load("aerosonde")
     tr = plant.trim(25.0, 100.0)
-    A, _ = plant.linearize(tr.x, tr.u, throttle=tr.throttle)
+    A, _ = plant.linearize(0.0, tr.x, tr.u, throttle=tr.throttle)
     lam = np.linalg.eigvals(A)
     real_pos = lam[(lam.real > 1e-6)]
     assert real_pos.size == 1 and abs(real_pos[0].imag) == 0.0
@@ -103,7 +103,7 @@ def test_spiral_eigenvalue_and_closed_loop_stability():
             if va == 34.0 and gamma > 0:
                 continue  # beyond full throttle
             tr = plant.trim(va, 100.0, gamma)
-            A, _ = plant.linearize(tr.x, tr.u * [0, 1, 0], closed_loop=True)
+            A, _ = plant.linearize(0.0, tr.x, tr.u * [0, 1, 0], closed_loop=True)
             lam = np.linalg.eigvals(A)
             lam = lam[np.abs(lam) > 1e-6]  # X and Z integrators
             assert np.all(lam.real < -0.05), (va, gamma, lam)

@@ -91,7 +91,7 @@ def test_trim_reproduces_published_digits():
 def test_exact_trim_is_an_equilibrium(plant):
     for gamma in (0.0, 0.08, -0.08):
         tr = plant.trim(25.0, 100.0, gamma=gamma)
-        xdot = plant.derivatives(tr.x, tr.u, throttle=tr.throttle)
+        xdot = plant.derivatives(0.0, tr.x, tr.u, throttle=tr.throttle)
         np.testing.assert_allclose(xdot[: st.PHI], 0.0, atol=1e-10)
         np.testing.assert_allclose(xdot[[st.PHI, st.THETA, st.PSI]], 0.0, atol=1e-15)
         va = np.linalg.norm(tr.x[[st.U, st.V, st.W]])
@@ -133,12 +133,12 @@ def test_linearization_matches_central_differences(plant):
     x = tr.x + rng.normal(scale=[0.5, 0.3, 0.3, 0.05, 0.05, 0.05, 0.1, 0.1, 0.05, 5, 5, 5])
     u = tr.u + rng.normal(scale=0.02, size=3)
     wind = np.array([0.7, -0.4, 0.3])
-    A, B, b_t = plant.linearize(x, u, throttle=0.6, wind=wind, t=10.0, return_throttle=True)
+    A, B, b_t = plant.linearize(10.0, x, u, throttle=0.6, wind=wind, return_throttle=True)
     h = 1e-6 * np.maximum(1.0, np.abs(x))
-    A_fd = central_differences(lambda z: plant.derivatives(z, u, 0.6, wind, 10.0), x, h)
-    B_fd = central_differences(lambda v: plant.derivatives(x, v, 0.6, wind, 10.0), u, [1e-6] * 3)
+    A_fd = central_differences(lambda z: plant.derivatives(10.0, z, u, 0.6, wind), x, h)
+    B_fd = central_differences(lambda v: plant.derivatives(10.0, x, v, 0.6, wind), u, [1e-6] * 3)
     bt_fd = central_differences(
-        lambda v: plant.derivatives(x, u, v[0], wind, 10.0), np.array([0.6]), [1e-6]
+        lambda v: plant.derivatives(10.0, x, u, v[0], wind), np.array([0.6]), [1e-6]
     )[:, 0]
     scale = np.max(np.abs(A_fd), axis=1, keepdims=True) + 1.0
     np.testing.assert_allclose(A / scale, A_fd / scale, atol=1e-7)
@@ -155,16 +155,16 @@ def test_closed_loop_linearization_matches_central_differences(rule):
     x[st.U] += 0.8
     u = np.array([0.0, tr.u[st.DE], 0.0])
     wind = np.array([0.5, 1.0, -0.2])
-    A, B = plant.linearize(x, u, wind=wind, closed_loop=True)
+    A, B = plant.linearize(0.0, x, u, wind=wind, closed_loop=True)
     h = 1e-6 * np.maximum(1.0, np.abs(x))
-    A_fd = central_differences(lambda z: plant.closed_derivatives(z, u, wind), x, h)
-    B_fd = central_differences(lambda v: plant.closed_derivatives(x, v, wind), u, [1e-6] * 3)
+    A_fd = central_differences(lambda z: plant.closed_derivatives(0.0, z, u, wind), x, h)
+    B_fd = central_differences(lambda v: plant.closed_derivatives(0.0, x, v, wind), u, [1e-6] * 3)
     scale = np.max(np.abs(A_fd), axis=1, keepdims=True) + 1.0
     np.testing.assert_allclose(A / scale, A_fd / scale, atol=1e-7)
     np.testing.assert_allclose(B, B_fd, rtol=1e-6, atol=1e-7)
     # the loops matter: the closed-loop A differs from the bare one
     applied, throttle = plant.applied_inputs(x, u, wind)
-    A_bare, _ = plant.linearize(x, applied, throttle=throttle, wind=wind)
+    A_bare, _ = plant.linearize(0.0, x, applied, throttle=throttle, wind=wind)
     assert np.max(np.abs(A - A_bare)) > 0.1
 
 
@@ -172,13 +172,13 @@ def test_published_longitudinal_model(plant):
     """A_lon, B_lon: the companion code's forward differences (step 0.01) of msev's model at the
     published trim reproduce the published matrices to 1e-3 relative, element by element."""
     x, u, dt = published_trim_point()
-    f0 = plant.derivatives(x, u, dt)
+    f0 = plant.derivatives(0.0, x, u, dt)
     eps = 0.01
     A = np.column_stack(
-        [(plant.derivatives(x + eps * np.eye(12)[j], u, dt) - f0) / eps for j in range(12)]
+        [(plant.derivatives(0.0, x + eps * np.eye(12)[j], u, dt) - f0) / eps for j in range(12)]
     )
-    b_de = (plant.derivatives(x, u + eps * np.eye(3)[st.DE], dt) - f0) / eps
-    b_dt = (plant.derivatives(x, u, dt + eps) - f0) / eps
+    b_de = (plant.derivatives(0.0, x, u + eps * np.eye(3)[st.DE], dt) - f0) / eps
+    b_dt = (plant.derivatives(0.0, x, u, dt + eps) - f0) / eps
     a_lon, b_lon = to_published(A, b_de, b_dt)
     for ours, pub in ((a_lon, PUB_A_LON), (b_lon, PUB_B_LON)):
         zero = pub == 0
@@ -190,7 +190,7 @@ def test_exact_longitudinal_model_has_published_modes(plant):
     """The exact (complex-step) A_lon at the published trim has the published modes, and
     differs from the published A_lon only by the forward-difference error."""
     x, u, dt = published_trim_point()
-    A, B, b_t = plant.linearize(x, u, throttle=dt, return_throttle=True)
+    A, B, b_t = plant.linearize(0.0, x, u, throttle=dt, return_throttle=True)
     a_lon, _ = to_published(A, B[:, st.DE], b_t)
     lam = np.linalg.eigvals(a_lon)
     lam = lam[np.argsort(-np.abs(lam))]
@@ -207,7 +207,7 @@ def test_exact_longitudinal_model_has_published_modes(plant):
 
 def test_discretize_is_exact_zoh(plant):
     tr = plant.trim()
-    A, B = plant.linearize(tr.x, tr.u * [0, 1, 0], closed_loop=True)
+    A, B = plant.linearize(0.0, tr.x, tr.u * [0, 1, 0], closed_loop=True)
     Ad, Bd = plant.discretize(A, B, 0.5)
     Ad2, Bd2, *_ = cont2discrete((A, B, np.eye(12), np.zeros((12, 3))), 0.5, method="zoh")
     np.testing.assert_allclose(Ad, Ad2, rtol=1e-10, atol=1e-12)
@@ -220,11 +220,11 @@ def test_discrete_model_predicts_a_small_nonlinear_step(plant):
     tr = plant.trim()
     u0 = np.array([0.0, tr.u[st.DE], 0.0])
     x0 = tr.x
-    A, B = plant.linearize(x0, u0, closed_loop=True)
+    A, B = plant.linearize(0.0, x0, u0, closed_loop=True)
     Ad, Bd = plant.discretize(A, B, 0.5)
-    drift = plant.step(x0, u0, 0.5) - x0
+    drift = plant.step(0.0, x0, u0, T=0.5) - x0
     du = np.array([0.0, 0.005, 0.0])
-    dx_nl = plant.step(x0, u0 + du, 0.5) - x0 - drift
+    dx_nl = plant.step(0.0, x0, u0 + du, T=0.5) - x0 - drift
     dx_lin = Bd @ du
     np.testing.assert_allclose(dx_nl[[st.W, st.Q, st.THETA, st.Z]],
                                dx_lin[[st.W, st.Q, st.THETA, st.Z]], rtol=0.02)  # fmt: skip
@@ -234,7 +234,7 @@ def test_discrete_model_predicts_a_small_nonlinear_step(plant):
 def test_phugoid_time_constant_without_autothrottle():
     plant = load("aerosonde", thrust={"rule": "fixed"}, lateral={"enabled": False})
     x, u, dt = published_trim_point()
-    A, B = plant.linearize(x, u, throttle=dt)
+    A, B = plant.linearize(0.0, x, u, throttle=dt)
     tau, lam = dominant_time_constant_continuous(A, B, return_eigenvalue=True)
     assert abs(lam - PUB_PHUGOID) < 0.002
     np.testing.assert_allclose(tau, -1.0 / lam.real, rtol=1e-12)
@@ -249,7 +249,7 @@ def test_weakly_coupled_spiral_is_not_dominant():
     plant = load("aerosonde", thrust={"rule": "fixed"}, lateral={"enabled": False})
     tr = plant.trim()
     assert tr.beta != 0.0
-    A, B = plant.linearize(tr.x, tr.u, throttle=tr.throttle)
+    A, B = plant.linearize(0.0, tr.x, tr.u, throttle=tr.throttle)
     tau = dominant_time_constant_continuous(A, B)
     assert 9.0 < tau < 10.0
     assert dominant_time_constant_continuous(A, B, residue_tol=1e-9) == np.inf
@@ -262,7 +262,7 @@ def test_thrust_rule_changes_the_time_constant():
     for rule in ("fixed", "autothrottle"):
         plant = load("aerosonde", thrust={"rule": rule})
         tr = plant.trim()
-        A, B = plant.linearize(tr.x, tr.u * [0, 1, 0], closed_loop=True)
+        A, B = plant.linearize(0.0, tr.x, tr.u * [0, 1, 0], closed_loop=True)
         taus[rule], lam = dominant_time_constant_continuous(A, B, return_eigenvalue=True)
         if rule == "autothrottle":
             assert lam.imag == 0.0
@@ -274,7 +274,7 @@ def test_armax_time_constant_matches_continuous_definition(plant):
     """Poles z = exp(lambda T) of the discretised longitudinal modes, plus the Z integrator at
     z = 1, give the same dominant time constant from the A polynomial."""
     tr = plant.trim()
-    A, B = plant.linearize(tr.x, tr.u * [0, 1, 0], closed_loop=True)
+    A, B = plant.linearize(0.0, tr.x, tr.u * [0, 1, 0], closed_loop=True)
     T = 0.5
     modes = longitudinal_modes(A, B)
     z = np.concatenate((np.exp(modes * T), [1.0]))

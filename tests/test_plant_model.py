@@ -67,7 +67,7 @@ def test_state_constants():
 
 def test_case1_forces_and_moments(plant):
     x, u, dt = case1()
-    fm = plant.forces_moments(x, u, throttle=dt)
+    fm = plant.forces_moments(0.0, x, u, throttle=dt)
     np.testing.assert_allclose(fm.thrust, CASE1_THRUST, rtol=1e-6)
     np.testing.assert_allclose(fm.torque, CASE1_TORQUE, rtol=1e-6)
     np.testing.assert_allclose(fm.force, CASE1_FORCE, rtol=1e-6)
@@ -76,7 +76,7 @@ def test_case1_forces_and_moments(plant):
 
 def test_case1_derivatives(plant):
     x, u, dt = case1()
-    xdot = plant.derivatives(x, u, throttle=dt)
+    xdot = plant.derivatives(0.0, x, u, throttle=dt)
     for index, ref in CASE1_DERIV.items():
         np.testing.assert_allclose(xdot[index], ref, rtol=1e-6, err_msg=st.STATE_NAMES[index])
     # kinematics of level flight along X at 25 m/s
@@ -87,8 +87,8 @@ def test_case1_derivatives(plant):
 def test_case1_without_torque_changes_roll_only(plant):
     x, u, dt = case1()
     off = load("aerosonde", torque=False)
-    fm_on = plant.forces_moments(x, u, throttle=dt)
-    fm_off = off.forces_moments(x, u, throttle=dt)
+    fm_on = plant.forces_moments(0.0, x, u, throttle=dt)
+    fm_off = off.forces_moments(0.0, x, u, throttle=dt)
     np.testing.assert_allclose(fm_on.moment[0] - fm_off.moment[0], -CASE1_TORQUE, rtol=1e-12)
     np.testing.assert_array_equal(fm_on.force, fm_off.force)
     np.testing.assert_array_equal(fm_on.moment[1:], fm_off.moment[1:])
@@ -153,11 +153,11 @@ def test_compiled_model_equals_independent_numpy_form(plant):
             u = rng.uniform(-0.2, 0.2, size=3)
             wind = rng.normal(scale=1.0, size=3)
             t = rng.uniform(0, 300)
-            a = model.closed_derivatives(x, u, wind=wind, t=t)
-            b = numpy_model.closed_derivatives(model.params, x, u, wind, t)
+            a = model.closed_derivatives(t, x, u, wind=wind)
+            b = numpy_model.closed_derivatives(t, x, u, model.params, wind)
             np.testing.assert_allclose(a, b, rtol=1e-11, atol=1e-12)
-            a = model.derivatives(x, u, throttle=0.4, wind=wind, t=t)
-            b = numpy_model.airframe_derivatives(model.params, x, u, 0.4, wind, t)
+            a = model.derivatives(t, x, u, throttle=0.4, wind=wind)
+            b = numpy_model.airframe_derivatives(t, x, u, model.params, 0.4, wind)
             np.testing.assert_allclose(a, b, rtol=1e-11, atol=1e-12)
 
 
@@ -166,15 +166,15 @@ def test_wind_enters_through_relative_velocity(plant):
     when both shift together: f(x + d, wind + d) has the same forces as f(x, wind)."""
     x, u, dt = case1()
     d = np.array([1.5, -0.7, 0.4])
-    fm0 = plant.forces_moments(x, u, throttle=dt, gravity=False)
+    fm0 = plant.forces_moments(0.0, x, u, throttle=dt, gravity=False)
     x2 = x.copy()
     x2[[st.U, st.V, st.W]] += d
-    fm1 = plant.forces_moments(x2, u, throttle=dt, wind=d, gravity=False)
+    fm1 = plant.forces_moments(0.0, x2, u, throttle=dt, wind=d, gravity=False)
     np.testing.assert_allclose(fm1.force, fm0.force, rtol=1e-13, atol=1e-13)
     np.testing.assert_allclose(fm1.moment, fm0.moment, rtol=1e-13, atol=1e-13)
     # and a head wind (air mass moving towards -x) raises the airspeed: more lift, so a more
     # negative fz (z is down), at the same ground speed
-    fm2 = plant.forces_moments(x, u, throttle=dt, wind=[-3.0, 0.0, 0.0], gravity=False)
+    fm2 = plant.forces_moments(0.0, x, u, throttle=dt, wind=[-3.0, 0.0, 0.0], gravity=False)
     assert fm2.force[2] < fm0.force[2]
 
 
@@ -184,7 +184,7 @@ def test_mass_schedule():
     burn = load("aerosonde", mass_rate=-0.01, mass_min=9.0)
     x, u, dt = case1()
     x[[st.P, st.Q, st.R]] = [0.1, 0.2, -0.1]
-    np.testing.assert_array_equal(burn.derivatives(x, u, dt, t=0.0), base.derivatives(x, u, dt))
+    np.testing.assert_array_equal(burn.derivatives(0.0, x, u, dt), base.derivatives(0.0, x, u, dt))
     m1 = 11.0 - 0.01 * 100.0
     scaled = load(
         "aerosonde",
@@ -193,13 +193,13 @@ def test_mass_schedule():
         inertia={k: v * m1 / 11.0 for k, v in base.config["inertia"].items()},
     )
     np.testing.assert_allclose(
-        burn.derivatives(x, u, dt, t=100.0), scaled.derivatives(x, u, dt), rtol=1e-13
+        burn.derivatives(100.0, x, u, dt), scaled.derivatives(0.0, x, u, dt), rtol=1e-13
     )
     floor = load("aerosonde", mass=9.0, mass_min=5.0, inertia={
         k: v * 9.0 / 11.0 for k, v in base.config["inertia"].items()
     })  # fmt: skip
     np.testing.assert_allclose(
-        burn.derivatives(x, u, dt, t=1000.0), floor.derivatives(x, u, dt), rtol=1e-13
+        burn.derivatives(1000.0, x, u, dt), floor.derivatives(0.0, x, u, dt), rtol=1e-13
     )
 
 
@@ -219,7 +219,7 @@ def test_symmetric_flight_stays_symmetric():
         wind = np.zeros((k, 3))
         wind[:, 0] = 1.5 * np.sin(0.3 * t)  # longitudinal gusts keep it symmetric
         wind[:, 2] = 1.0 * np.cos(0.2 * t)
-        traj = plant.simulate(x0, u, 0.5, wind_seq=wind)
+        traj = plant.simulate(0.0, x0, u, wind, T=0.5)
         lateral_states = traj[:, [st.V, st.P, st.R, st.PHI, st.PSI, st.Y]]
         assert np.max(np.abs(lateral_states)) <= 1e-12
         assert np.ptp(traj[:, st.Z]) > 1.0  # the longitudinal motion is not trivial

@@ -32,7 +32,7 @@ def predict(x0, de, horizon, T, n_sub, t0, params):
     wind = np.zeros(3)
     x = x0.copy()
     for j in range(horizon):
-        x = _integrate.step(x, u, T, n_sub, t0 + j * T, wind, params)
+        x = _integrate.step(t0 + j * T, x, u, params, wind, T, n_sub)
         if _integrate.domain_error(x, params) != 0:
             x[:] = np.nan
             return x

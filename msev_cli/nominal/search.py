@@ -257,7 +257,7 @@ def run_search(aircraft, trajectory, T, samples, horizon, cfg, progress):
             de, evals[k], npen, slope = search(xs[k], k * T, guess, slope)
             limited[k] = npen > 0
             us[k, _st.DE] = de
-            x_next = _integrate.step(xs[k], us[k], T, n_sub, k * T, wind, params)
+            x_next = _integrate.step(k * T, xs[k], us[k], params, wind, T, n_sub)
             code = int(_integrate.domain_error(x_next, params))
             if code:
                 fail_k = k

@@ -76,6 +76,8 @@ from .params import (
 )
 from .state import P, Q, R, U, V, W, Z
 
+__all__ = ["air_data", "density", "forces_moments", "propeller"]
+
 _TWO_PI = 2.0 * np.pi
 
 # ISA troposphere: T = T0 - L h, rho ~ T ** (g / (R L) - 1).
@@ -183,8 +185,13 @@ def _lift_coefficient(alpha, sa, ca, params):
 
 
 @njit(cache=True)
-def forces_moments(x, delta_a, delta_e, delta_r, delta_t, wind, params):
+def forces_moments(x, delta_a, delta_e, delta_r, params, delta_t, wind):
     """Aerodynamic and propulsive forces and moments in body axes, without gravity.
+
+    The arguments are in the order of the plant's right-hand sides (``(t, x, u, params,
+    throttle, wind)``, see :mod:`msev_cli.plant.integrate`) without the time, which the forces
+    do not depend on; ``u`` is given as its three deflections so that the complex-step
+    linearisation can perturb each one.
 
     Lift and drag act in the stability axes and are rotated by ``alpha`` only, as in the
     reference model: ``Fx = -D cos(alpha) + L sin(alpha) + T_p``,
@@ -198,12 +205,12 @@ def forces_moments(x, delta_a, delta_e, delta_r, delta_t, wind, params):
         State in the order of eq. (29).
     delta_a, delta_e, delta_r : float
         Applied surface deflections [rad] (no saturation here).
+    params : ndarray
+        Parameter vector (:mod:`msev_cli.plant.params`).
     delta_t : float
         Throttle in [0, 1].
     wind : ndarray, shape (3,)
         Air-mass velocity in body axes [m/s].
-    params : ndarray
-        Parameter vector (:mod:`msev_cli.plant.params`).
 
     Returns
     -------

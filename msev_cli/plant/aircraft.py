@@ -1,9 +1,14 @@
 """The configured aircraft: :class:`Aircraft`, a thin Python wrapper over the compiled plant.
 
+Its methods follow the plant's calling convention ``(t, x, u, ...)`` (that of python-control,
+``updfcn(t, x, u, params)``, with ``params`` the aircraft itself; see
+:mod:`msev_cli.plant.integrate`): the time comes first, then the state and the input, then the
+optional ``throttle``, ``wind`` and ``T``.
+
 >>> from msev_cli.plant import load
 >>> plant = load("aerosonde")
 >>> tr = plant.trim(25.0, 100.0)
->>> x1 = plant.step(tr.x, tr.u * [0, 1, 0], 0.5)      # one T = 0.5 s sample, delta_A = delta_R = 0
+>>> x1 = plant.step(0.0, tr.x, tr.u * [0, 1, 0], T=0.5)  # one sample, delta_A = delta_R = 0
 """
 
 import math
@@ -141,11 +146,13 @@ class Aircraft:
         return self.throttle_ref if throttle is None else float(throttle)
 
     # ------------------------------------------------------------------ bare airframe
-    def derivatives(self, x, u, throttle=None, wind=None, t=0.0):
-        """Eq. (28): ``x' = f(x, u)`` of the bare airframe.
+    def derivatives(self, t, x, u, throttle=None, wind=None):
+        """Eq. (28): ``x' = f(t, x, u)`` of the bare airframe.
 
         Parameters
         ----------
+        t : float
+            Time [s] (mass schedule).
         x : array_like, shape (12,)
             State, eq. (29).
         u : array_like, shape (3,)
@@ -155,8 +162,6 @@ class Aircraft:
             Throttle; the reference (trim) throttle by default.
         wind : array_like, shape (3,), optional
             Body-axis air-mass velocity [m/s].
-        t : float
-            Time [s] (mass schedule).
 
         Returns
         -------
@@ -166,12 +171,11 @@ class Aircraft:
         u = self._vec(u, N_INPUTS, "u")
         out = np.empty(N_STATES)
         integrate.airframe_derivatives(
-            x, u[DA], u[DE], u[DR], self._throttle(throttle), self._wind(wind), float(t),
-            self.params, out,
-        )  # fmt: skip
+            float(t), x, u, self.params, self._throttle(throttle), self._wind(wind), out
+        )
         return out
 
-    def forces_moments(self, x, u, throttle=None, wind=None, t=0.0, gravity=True):
+    def forces_moments(self, t, x, u, throttle=None, wind=None, gravity=True):
         """Body forces and moments of the bare airframe (the reference "Case 1" quantities).
 
         Parameters are those of :meth:`derivatives`; with ``gravity=True`` the body-axis weight
@@ -185,7 +189,7 @@ class Aircraft:
         x = self._vec(x, N_STATES, "x")
         u = self._vec(u, N_INPUTS, "u")
         fx, fy, fz, l, m, n, thrust, torque = aerosonde.forces_moments(
-            x, u[DA], u[DE], u[DR], self._throttle(throttle), self._wind(wind), self.params
+            x, u[DA], u[DE], u[DR], self.params, self._throttle(throttle), self._wind(wind)
         )
         force = np.array([fx, fy, fz])
         if gravity:
@@ -204,7 +208,7 @@ class Aircraft:
     # ------------------------------------------------------------------ with the inner loops
     def applied_inputs(self, x, u_cmd, wind=None):
         """Surfaces and throttle applied for the commands ``u_cmd``: lateral loop, saturation and
-        thrust rule as configured.
+        thrust rule as configured. They do not depend on the time: no ``t``.
 
         Returns
         -------
@@ -213,31 +217,47 @@ class Aircraft:
         """
         x = self._vec(x, N_STATES, "x")
         u_cmd = self._vec(u_cmd, N_INPUTS, "u_cmd")
-        da, de, dr, dt = integrate.applied_inputs(x, u_cmd, self._wind(wind), self.params)
+        da, de, dr, dt = integrate.applied_inputs(x, u_cmd, self.params, self._wind(wind))
         return np.array([da, de, dr]), float(dt)
 
-    def closed_derivatives(self, x, u_cmd, wind=None, t=0.0):
-        """``x' = f(x, u)`` with the lateral loop, the saturation and the thrust rule closed."""
+    def closed_derivatives(self, t, x, u_cmd, wind=None):
+        """``x' = f(t, x, u_cmd)`` with the lateral loop, the saturation and the thrust rule
+        closed (:func:`msev_cli.plant.integrate.closed_derivatives`).
+
+        Parameters
+        ----------
+        t : float
+            Time [s] (mass schedule).
+        x : array_like, shape (12,)
+        u_cmd : array_like, shape (3,)
+            Commanded ``[delta_A, delta_E, delta_R]`` [rad].
+        wind : array_like, shape (3,), optional
+            Body-axis air-mass velocity [m/s].
+
+        Returns
+        -------
+        ndarray, shape (12,)
+        """
         x = self._vec(x, N_STATES, "x")
         u_cmd = self._vec(u_cmd, N_INPUTS, "u_cmd")
         out = np.empty(N_STATES)
-        integrate.closed_derivatives(x, u_cmd, self._wind(wind), float(t), self.params, out)
+        integrate.closed_derivatives(float(t), x, u_cmd, self.params, self._wind(wind), out)
         return out
 
-    def step(self, x, u_cmd, T, t=0.0, wind=None, *, check=True):
+    def step(self, t, x, u_cmd, wind=None, T=None, *, check=True):
         """One sample: :func:`msev_cli.plant.integrate.step` with ``n_substeps(T)`` substeps.
 
         Parameters
         ----------
+        t : float
+            Time at the start [s].
         x : array_like, shape (12,)
         u_cmd : array_like, shape (3,)
             Commanded ``[delta_A, delta_E, delta_R]``, held over ``T``.
-        T : float
-            Sampling period [s].
-        t : float
-            Time at the start [s].
         wind : array_like, shape (3,), optional
             Body-axis air-mass velocity held over ``T``.
+        T : float, optional
+            Sampling period [s]; :attr:`sample_time` by default.
         check : bool
             Raise :class:`~msev_cli.errors.SimulationFailure` when the new state is outside the
             model's domain (step index ``round(t / T) + 1``).
@@ -246,30 +266,31 @@ class Aircraft:
         -------
         ndarray, shape (12,)
         """
+        T = self.sample_time if T is None else T
         n_sub = self.n_substeps(T)
         x = self._vec(x, N_STATES, "x")
         u_cmd = self._vec(u_cmd, N_INPUTS, "u_cmd")
-        x1 = integrate.step(x, u_cmd, float(T), n_sub, float(t), self._wind(wind), self.params)
+        x1 = integrate.step(float(t), x, u_cmd, self.params, self._wind(wind), float(T), n_sub)
         if check:
             code = integrate.domain_error(x1, self.params)
             if code:
                 raise SimulationFailure(round(t / T) + 1, self.domain_reason(code, x1))
         return x1
 
-    def simulate(self, x0, u_seq, T, t0=0.0, wind_seq=None):
+    def simulate(self, t0, x0, u_seq, wind_seq=None, T=None):
         """Simulate ``K = len(u_seq)`` samples from ``x0``; returns the states, shape (K+1, 12).
 
         Parameters
         ----------
+        t0 : float
+            Time of ``x0`` [s].
         x0 : array_like, shape (12,)
         u_seq : array_like, shape (K, 3)
             Commands held over each sample.
-        T : float
-            Sampling period [s].
-        t0 : float
-            Time of ``x0`` [s].
         wind_seq : array_like, shape (K, 3), optional
             Body-axis air-mass velocity held over each sample.
+        T : float, optional
+            Sampling period [s]; :attr:`sample_time` by default.
 
         Raises
         ------
@@ -278,6 +299,7 @@ class Aircraft:
             trajectory), ``reason`` says why. The partial trajectory is in its
             ``trajectory`` attribute.
         """
+        T = self.sample_time if T is None else T
         x0 = self._vec(x0, N_STATES, "x0")
         u_seq = np.ascontiguousarray(np.asarray(u_seq, dtype=float).reshape(-1, N_INPUTS))
         k = u_seq.shape[0]
@@ -286,7 +308,7 @@ class Aircraft:
         wind_seq = np.ascontiguousarray(np.asarray(wind_seq, dtype=float).reshape(k, 3))
         out = np.empty((k + 1, N_STATES))
         fail, code = integrate.simulate_samples(
-            x0, u_seq, float(T), self.n_substeps(T), float(t0), wind_seq, self.params, out
+            float(t0), x0, u_seq, self.params, wind_seq, float(T), self.n_substeps(T), out
         )
         if fail >= 0:
             err = SimulationFailure(fail, self.domain_reason(code, out[fail]))
@@ -343,19 +365,20 @@ class Aircraft:
         return trim(self.params, airspeed, altitude, float(gamma), float(t), method=method)
 
     def linearize(
-        self, x, u, *, throttle=None, wind=None, t=0.0, closed_loop=False, return_throttle=False
+        self, t, x, u, *, throttle=None, wind=None, closed_loop=False, return_throttle=False
     ):
-        """``A = df/dx`` (12 x 12) and ``B = df/du`` (12 x 3) at any ``(x, u)``.
+        """``A = df/dx`` (12 x 12) and ``B = df/du`` (12 x 3) at any ``(t, x, u)``.
 
         Parameters
         ----------
+        t : float
+            Time [s] (mass schedule).
         x : array_like, shape (12,)
         u : array_like, shape (3,)
             Bare airframe: the applied surfaces. Closed loop: the commands ``u_cmd``.
         throttle : float, optional
             Bare airframe only: the throttle (the reference throttle by default).
         wind : array_like, shape (3,), optional
-        t : float
         closed_loop : bool
             ``False``: the bare airframe, throttle held (exact complex-step Jacobians).
             ``True``: the lateral loop, the saturation and the thrust rule closed, as
@@ -374,9 +397,9 @@ class Aircraft:
         if closed_loop:
             if return_throttle:
                 raise ValueError("return_throttle applies to the bare airframe only")
-            return closed_loop_jacobians(self.params, x, u, self._wind(wind), float(t))
+            return closed_loop_jacobians(float(t), x, u, self.params, self._wind(wind))
         A, B, b_t = airframe_jacobians(
-            self.params, x, u, self._throttle(throttle), self._wind(wind), float(t)
+            float(t), x, u, self.params, self._throttle(throttle), self._wind(wind)
         )
         return (A, B, b_t) if return_throttle else (A, B)
 

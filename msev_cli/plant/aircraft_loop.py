@@ -245,7 +245,7 @@ class AircraftLoopPlant(LoopPlant):
             # the filters are scaled with the airspeed: body velocity relative to the last gust
             air = x[:3] - (self._gust[k - 1] if k else 0.0)
             self._gust[k] = self._turb.step(float(np.linalg.norm(air)), float(-x[st.Z]))
-        self._x[k + 1] = self.aircraft.step(x, u, self.T, t=k * self.T, wind=self._gust[k])
+        self._x[k + 1] = self.aircraft.step(k * self.T, x, u, wind=self._gust[k], T=self.T)
         self._u[k] = u
         return float(u[st.DE] - self.nominal.u[k, st.DE])
 

@@ -1,14 +1,23 @@
 """Compiled right-hand sides, the fixed-step RK4 sample integrator and the domain check.
 
+One calling convention, that of python-control's ``updfcn(t, x, u, params)``: every right-hand
+side, step and Jacobian of the plant takes ``(t, x, u, params, ...)``, and the further arguments
+follow ``params`` in the order ``throttle, wind, T, n_sub, out`` (each function takes those it
+needs). A function that does not depend on the time leaves ``t`` out and keeps the rest of the
+order (:func:`applied_inputs`, :func:`thrust_rule`, :func:`domain_error`).
+
 Public, callable from other numba code:
 
-- :func:`step` ``(x, u_cmd, T, n_sub, t, wind, params) -> x_next``: one sampling period ``T``
+- :func:`step` ``(t, x, u_cmd, params, wind, T, n_sub) -> x_next``: one sampling period ``T``
   with ``n_sub`` RK4 substeps, commands and wind held over ``T``.
-- :func:`simulate_samples`: ``K`` consecutive calls of :func:`step` with a domain check after each.
+- :func:`simulate_samples` ``(t0, x0, u_seq, params, wind_seq, T, n_sub, out)``: ``K``
+  consecutive calls of :func:`step` with a domain check after each.
 - :func:`domain_error` ``(x, params) -> int``: 0 inside the model's domain, else a code of
   :data:`DOMAIN_REASONS`.
-- :func:`airframe_derivatives` (bare airframe) and :func:`closed_derivatives` (with the thrust
-  rule and the lateral inner loop).
+- :func:`airframe_derivatives` ``(t, x, u, params, throttle, wind, out)``: the bare airframe,
+  eq. (28); :func:`closed_derivatives` ``(t, x, u_cmd, params, wind, out)``: with the thrust
+  rule, the lateral inner loop and the saturation closed.
+- :func:`applied_inputs` ``(x, u_cmd, params, wind)``: the surfaces and throttle those apply.
 
 All are ``@njit(cache=True)``: the compiled code is stored in ``__pycache__`` and reused by
 later runs.
@@ -52,6 +61,22 @@ from .state import P as P_
 from .state import R as R_
 from .state import Y as Y_
 
+__all__ = [
+    "DOMAIN_ALPHA",
+    "DOMAIN_AIRSPEED",
+    "DOMAIN_NAN",
+    "DOMAIN_OK",
+    "DOMAIN_REASONS",
+    "DOMAIN_THETA",
+    "airframe_derivatives",
+    "applied_inputs",
+    "closed_derivatives",
+    "domain_error",
+    "mass_properties",
+    "simulate_samples",
+    "step",
+]
+
 DOMAIN_OK = 0
 DOMAIN_NAN = 1
 DOMAIN_AIRSPEED = 2
@@ -89,29 +114,46 @@ def mass_properties(t, params):
 
 
 @njit(cache=True)
-def airframe_derivatives(x, delta_a, delta_e, delta_r, delta_t, wind, t, params, out):
-    """Eq. (28): ``x' = f(x, u)`` of the bare airframe, forces of :mod:`.aerosonde`.
+def _airframe_derivatives(t, x, delta_a, delta_e, delta_r, params, delta_t, wind, out):
+    """:func:`airframe_derivatives` with ``u`` given as its three deflections (no array to
+    allocate in the hot loop of :func:`closed_derivatives`)."""
+    fx, fy, fz, l, m, n, _, _ = forces_moments(x, delta_a, delta_e, delta_r, params, delta_t, wind)
+    mass, jx, jy, jz, jxz = mass_properties(t, params)
+    return rigid_body_derivatives(x, fx, fy, fz, l, m, n, mass, jx, jy, jz, jxz, params[G], out)
 
-    The deflections are used as given (already saturated by the caller).
+
+@njit(cache=True)
+def airframe_derivatives(t, x, u, params, throttle, wind, out):
+    """Eq. (28): ``x' = f(t, x, u)`` of the bare airframe, forces of :mod:`.aerosonde`.
+
+    The same order and contract as :func:`msev_cli.plant.numpy_model.airframe_derivatives`, the
+    independent plain-numpy implementation, whose ``out`` is optional. The deflections are used
+    as given (already saturated by the caller); no inner loop and no thrust rule act. Generic in
+    the scalar type: ``x``, ``u``, ``throttle`` and ``out`` may be complex (complex-step
+    linearisation).
 
     Parameters
     ----------
+    t : float
+        Time [s], for the mass schedule.
     x : ndarray, shape (12,)
-    delta_a, delta_e, delta_r : float
-        Applied surface deflections [rad].
-    delta_t : float
+        State, eq. (29).
+    u : ndarray, shape (3,)
+        Applied surface deflections ``[delta_A, delta_E, delta_R]`` [rad], eq. (30).
+    params : ndarray
+        Parameter vector (:mod:`msev_cli.plant.params`).
+    throttle : float
         Throttle in [0, 1].
     wind : ndarray, shape (3,)
         Air-mass velocity in body axes [m/s].
-    t : float
-        Time [s], for the mass schedule.
-    params : ndarray
     out : ndarray, shape (12,)
-        Filled and returned.
+        Filled with ``x'`` and returned.
+
+    Returns
+    -------
+    out : ndarray, shape (12,)
     """
-    fx, fy, fz, l, m, n, _, _ = forces_moments(x, delta_a, delta_e, delta_r, delta_t, wind, params)
-    mass, jx, jy, jz, jxz = mass_properties(t, params)
-    return rigid_body_derivatives(x, fx, fy, fz, l, m, n, mass, jx, jy, jz, jxz, params[G], out)
+    return _airframe_derivatives(t, x, u[DA], u[DE], u[DR], params, throttle, wind, out)
 
 
 @njit(cache=True)
@@ -154,7 +196,7 @@ def lateral_loop(x, params):
 
 
 @njit(cache=True)
-def thrust_rule(x, wind, params):
+def thrust_rule(x, params, wind):
     """Throttle of the thrust rule, limited to ``[throttle_min, throttle_max]``.
 
     ``fixed``: ``delta_t = throttle_ref``. ``autothrottle``: proportional airspeed hold,
@@ -175,11 +217,21 @@ def thrust_rule(x, wind, params):
 
 
 @njit(cache=True)
-def applied_inputs(x, u_cmd, wind, params):
-    """Surfaces and throttle actually applied for the commands ``u_cmd``.
+def applied_inputs(x, u_cmd, params, wind):
+    """Surfaces and throttle actually applied for the commands ``u_cmd`` (time-invariant: no
+    ``t``).
 
     The lateral loop's commands add to ``u_cmd[DA]`` and ``u_cmd[DR]``; every surface is then
     saturated at ``+-saturation``; the throttle follows :func:`thrust_rule`.
+
+    Parameters
+    ----------
+    x : ndarray, shape (12,)
+    u_cmd : ndarray, shape (3,)
+        Commanded ``[delta_A, delta_E, delta_R]`` [rad].
+    params : ndarray
+    wind : ndarray, shape (3,)
+        Air-mass velocity in body axes [m/s] (the autothrottle holds the airspeed).
 
     Returns
     -------
@@ -190,38 +242,60 @@ def applied_inputs(x, u_cmd, wind, params):
     da = _clip(u_cmd[DA] + lat_a, sat)
     de = _clip(u_cmd[DE], sat)
     dr = _clip(u_cmd[DR] + lat_r, sat)
-    return da, de, dr, thrust_rule(x, wind, params)
+    return da, de, dr, thrust_rule(x, params, wind)
 
 
 @njit(cache=True)
-def closed_derivatives(x, u_cmd, wind, t, params, out):
-    """``x' = f(x, u)`` with the thrust rule, the lateral inner loop and the saturation closed."""
-    da, de, dr, dt = applied_inputs(x, u_cmd, wind, params)
-    return airframe_derivatives(x, da, de, dr, dt, wind, t, params, out)
+def closed_derivatives(t, x, u_cmd, params, wind, out):
+    """``x' = f(t, x, u_cmd)`` with the thrust rule, the lateral inner loop and the saturation
+    closed: :func:`airframe_derivatives` of :func:`applied_inputs`.
 
-
-@njit(cache=True)
-def step(x, u_cmd, T, n_sub, t, wind, params):
-    """Integrate one sampling period ``T`` with ``n_sub`` classical RK4 substeps.
+    The same order and contract as :func:`msev_cli.plant.numpy_model.closed_derivatives`.
 
     Parameters
     ----------
+    t : float
+        Time [s] (mass schedule).
+    x : ndarray, shape (12,)
+    u_cmd : ndarray, shape (3,)
+        Commanded ``[delta_A, delta_E, delta_R]`` [rad].
+    params : ndarray
+    wind : ndarray, shape (3,)
+        Air-mass velocity in body axes [m/s].
+    out : ndarray, shape (12,)
+        Filled with ``x'`` and returned.
+
+    Returns
+    -------
+    out : ndarray, shape (12,)
+    """
+    da, de, dr, dt = applied_inputs(x, u_cmd, params, wind)
+    return _airframe_derivatives(t, x, da, de, dr, params, dt, wind, out)
+
+
+@njit(cache=True)
+def step(t, x, u_cmd, params, wind, T, n_sub):
+    """Integrate :func:`closed_derivatives` over one sampling period ``T`` with ``n_sub``
+    classical RK4 substeps.
+
+    Parameters
+    ----------
+    t : float
+        Time at the start of the sample [s] (mass schedule).
     x : ndarray, shape (12,)
         State at ``t``.
     u_cmd : ndarray, shape (3,)
         Commanded ``[delta_A, delta_E, delta_R]`` [rad], held over ``T``. The lateral inner loop
         and the thrust rule (as enabled in ``params``) act inside, continuously; every surface is
         saturated.
+    params : ndarray
+        Parameter vector built by :class:`~msev_cli.plant.aircraft.Aircraft`.
+    wind : ndarray, shape (3,)
+        Air-mass velocity in body axes [m/s], held over ``T``.
     T : float
         Sampling period [s].
     n_sub : int
         Number of RK4 substeps, ``h = T / n_sub``.
-    t : float
-        Time at the start of the sample [s] (mass schedule).
-    wind : ndarray, shape (3,)
-        Air-mass velocity in body axes [m/s], held over ``T``.
-    params : ndarray
-        Parameter vector built by :class:`~msev_cli.plant.aircraft.Aircraft`.
 
     Returns
     -------
@@ -237,16 +311,16 @@ def step(x, u_cmd, T, n_sub, t, wind, params):
     k4 = np.empty(N_STATES)
     for i in range(n_sub):
         ti = t + i * h
-        closed_derivatives(xs, u_cmd, wind, ti, params, k1)
+        closed_derivatives(ti, xs, u_cmd, params, wind, k1)
         for j in range(N_STATES):
             tmp[j] = xs[j] + 0.5 * h * k1[j]
-        closed_derivatives(tmp, u_cmd, wind, ti + 0.5 * h, params, k2)
+        closed_derivatives(ti + 0.5 * h, tmp, u_cmd, params, wind, k2)
         for j in range(N_STATES):
             tmp[j] = xs[j] + 0.5 * h * k2[j]
-        closed_derivatives(tmp, u_cmd, wind, ti + 0.5 * h, params, k3)
+        closed_derivatives(ti + 0.5 * h, tmp, u_cmd, params, wind, k3)
         for j in range(N_STATES):
             tmp[j] = xs[j] + h * k3[j]
-        closed_derivatives(tmp, u_cmd, wind, ti + h, params, k4)
+        closed_derivatives(ti + h, tmp, u_cmd, params, wind, k4)
         for j in range(N_STATES):
             xs[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
     return xs
@@ -276,19 +350,21 @@ def domain_error(x, params):
 
 
 @njit(cache=True)
-def simulate_samples(x0, u_seq, T, n_sub, t0, wind_seq, params, out):
+def simulate_samples(t0, x0, u_seq, params, wind_seq, T, n_sub, out):
     """``K = len(u_seq)`` samples of :func:`step` with a domain check at every sample.
 
     Parameters
     ----------
+    t0 : float
+        Time of ``x0`` [s]; sample ``k`` starts at ``t0 + k T``.
     x0 : ndarray, shape (12,)
     u_seq : ndarray, shape (K, 3)
         Commands held over each sample.
-    T, n_sub, t0 : float, int, float
-        As in :func:`step`; sample ``k`` starts at ``t0 + k T``.
+    params : ndarray
     wind_seq : ndarray, shape (K, 3)
         Body-axis air-mass velocity held over each sample.
-    params : ndarray
+    T, n_sub : float, int
+        As in :func:`step`.
     out : ndarray, shape (K + 1, 12)
         Filled with the states at ``t0 + k T``; rows after a failure are left as NaN.
 
@@ -306,7 +382,7 @@ def simulate_samples(x0, u_seq, T, n_sub, t0, wind_seq, params, out):
         return 0, code
     x = x0.copy()
     for k in range(n):
-        x = step(x, u_seq[k], T, n_sub, t0 + k * T, wind_seq[k], params)
+        x = step(t0 + k * T, x, u_seq[k], params, wind_seq[k], T, n_sub)
         out[k + 1, :] = x
         code = domain_error(x, params)
         if code != 0:

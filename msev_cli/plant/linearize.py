@@ -1,6 +1,11 @@
 """Linearisation of the 12th-order model and its exact zero-order-hold discretisation.
 
-:func:`airframe_jacobians` differentiates the bare airframe ``f(x, delta, delta_t)`` by the
+The Jacobians take the arguments of the right-hand sides they differentiate, in the plant's
+calling convention ``(t, x, u, params, ...)`` (:mod:`msev_cli.plant.integrate`):
+:func:`airframe_jacobians` ``(t, x, u, params, throttle, wind)`` and
+:func:`closed_loop_jacobians` ``(t, x, u_cmd, params, wind)``.
+
+:func:`airframe_jacobians` differentiates the bare airframe ``f(t, x, u, throttle)`` by the
 complex-step method (Squire & Trapp, SIAM Review 40, 1998; Martins, Sturdza & Alonso, ACM TOMS
 29, 2003): ``df/dx_j = Im f(x + i h e_j) / h``. It has no subtractive cancellation, so with
 ``h = 1e-30`` the Jacobian is exact to round-off, and it is independent of the central finite
@@ -35,12 +40,15 @@ from .params import (
 )
 from .state import DA, DE, DR, N_INPUTS, N_STATES, PHI, P, R, U, V, W, Y
 
+__all__ = ["airframe_jacobians", "closed_loop_jacobians", "discretize"]
+
 _H = 1e-30
 
 
 @njit(cache=True)
-def _complex_step(x, u4, wind, t, params, h, jac):
-    """Fill ``jac`` (12 x 16) with df/d[x, delta_a, delta_e, delta_r, delta_t]."""
+def _complex_step(t, x, u4, params, wind, h, jac):
+    """Fill ``jac`` (12 x 16) with df/d[x, delta_a, delta_e, delta_r, delta_t], where
+    ``u4 = [delta_a, delta_e, delta_r, delta_t]``."""
     xc = np.empty(N_STATES, dtype=np.complex128)
     out = np.empty(N_STATES, dtype=np.complex128)
     uc = np.empty(4, dtype=np.complex128)
@@ -53,29 +61,29 @@ def _complex_step(x, u4, wind, t, params, h, jac):
             xc[j] += 1j * h
         else:
             uc[j - N_STATES] += 1j * h
-        airframe_derivatives(xc, uc[0], uc[1], uc[2], uc[3], wind, t, params, out)
+        airframe_derivatives(t, xc, uc[:3], params, uc[3], wind, out)
         for i in range(N_STATES):
             jac[i, j] = out[i].imag / h
     return jac
 
 
-def airframe_jacobians(params, x, u, throttle, wind=None, t=0.0):
-    """Jacobians of the bare airframe at ``(x, u, throttle)``, by complex step.
+def airframe_jacobians(t, x, u, params, throttle, wind=None):
+    """Jacobians of the bare airframe, eq. (28), at ``(t, x, u, throttle)``, by complex step.
 
     Parameters
     ----------
-    params : ndarray
-        Parameter vector.
+    t : float
+        Time [s] (mass schedule).
     x : array_like, shape (12,)
         State.
     u : array_like, shape (3,)
         Applied ``[delta_A, delta_E, delta_R]`` [rad].
+    params : ndarray
+        Parameter vector.
     throttle : float
         Throttle.
     wind : array_like, shape (3,), optional
         Body-axis air-mass velocity [m/s]; zero by default.
-    t : float
-        Time [s] (mass schedule).
 
     Returns
     -------
@@ -90,7 +98,7 @@ def airframe_jacobians(params, x, u, throttle, wind=None, t=0.0):
     u4 = np.array([u[DA], u[DE], u[DR], throttle], dtype=float)
     wind = np.zeros(3) if wind is None else np.asarray(wind, dtype=float)
     jac = np.empty((N_STATES, N_STATES + 4))
-    _complex_step(x, u4, wind, float(t), params, _H, jac)
+    _complex_step(float(t), x, u4, params, wind, _H, jac)
     return jac[:, :N_STATES].copy(), jac[:, N_STATES : N_STATES + 3].copy(), jac[:, -1].copy()
 
 
@@ -98,8 +106,8 @@ def _unclipped(value, lo, hi):
     return 1.0 if lo < value < hi else 0.0
 
 
-def closed_loop_jacobians(params, x, u_cmd, wind=None, t=0.0):
-    """Jacobians of ``x' = f(x, u_cmd)`` with the thrust rule and the lateral loop closed.
+def closed_loop_jacobians(t, x, u_cmd, params, wind=None):
+    """Jacobians of ``x' = f(t, x, u_cmd)`` with the thrust rule and the lateral loop closed.
 
     The applied inputs are ``delta = sat(u_cmd + K_lat(x))`` and
     ``delta_t = clip(throttle_ref + k (airspeed_ref - Va(x)))``
@@ -107,6 +115,19 @@ def closed_loop_jacobians(params, x, u_cmd, wind=None, t=0.0):
     ``b_t``: ``A_cl = A + B S dK_lat/dx + b_t s_t d(delta_t)/dx`` and ``B_cl = B S``, where ``S``
     and ``s_t`` are 1 on the unsaturated channels and 0 on the saturated ones (the derivative of
     the clip, taken as 0 on its boundary).
+
+    Parameters
+    ----------
+    t : float
+        Time [s] (mass schedule).
+    x : array_like, shape (12,)
+        State.
+    u_cmd : array_like, shape (3,)
+        Commanded ``[delta_A, delta_E, delta_R]`` [rad].
+    params : ndarray
+        Parameter vector.
+    wind : array_like, shape (3,), optional
+        Body-axis air-mass velocity [m/s]; zero by default.
 
     Returns
     -------
@@ -116,8 +137,8 @@ def closed_loop_jacobians(params, x, u_cmd, wind=None, t=0.0):
     x = np.asarray(x, dtype=float)
     u_cmd = np.asarray(u_cmd, dtype=float)
     wind = np.zeros(3) if wind is None else np.asarray(wind, dtype=float)
-    da, de, dr, dt = applied_inputs(x, u_cmd, wind, params)
-    A, B, b_t = airframe_jacobians(params, x, [da, de, dr], dt, wind, t)
+    da, de, dr, dt = applied_inputs(x, u_cmd, params, wind)
+    A, B, b_t = airframe_jacobians(t, x, [da, de, dr], params, dt, wind)
     sat = params[SATURATION]
 
     dlat = np.zeros((N_INPUTS, N_STATES))

@@ -9,6 +9,10 @@ rates through ``H(phi, theta)``. The airframe forces follow the same published r
 
 Use it to cross-check the compiled model (tests) and as the plain-numpy baseline of
 ``bench/bench_plant.py``; one evaluation costs a few hundred times the compiled one.
+
+The functions have the order and contract of their compiled counterparts in
+:mod:`msev_cli.plant.integrate` and :mod:`msev_cli.plant.aerosonde` (the plant's calling
+convention ``(t, x, u, params, ...)``), except that ``out`` is optional here.
 """
 
 import numpy as np
@@ -89,7 +93,9 @@ from .params import (
     G,
     S,
 )
-from .state import DA, DE, DR, PHI, PSI, THETA, P, R, U, W, Y
+from .state import DA, DE, DR, N_STATES, PHI, PSI, THETA, P, R, U, W, Y
+
+__all__ = ["airframe_derivatives", "airframe_forces", "closed_derivatives"]
 
 
 def _cross(a, b):
@@ -110,75 +116,95 @@ def _rotation(phi, theta, psi):
     return rz @ ry @ rx
 
 
-def airframe_forces(p, x, delta, throttle, wind):
-    """Body force (3,) without gravity and moment (3,) of the published Aerosonde model."""
+def airframe_forces(x, u, params, throttle, wind):
+    """Body force (3,) without gravity and moment (3,) of the published Aerosonde model.
+
+    The counterpart of :func:`msev_cli.plant.aerosonde.forces_moments` (``u`` as one array).
+    """
     vel_r = x[U : W + 1] - wind
     va = np.linalg.norm(vel_r)
     alpha = np.arctan2(vel_r[2], vel_r[0])
     beta = np.arcsin(vel_r[1] / va)
-    rho = p[RHO]
-    if p[ATMOSPHERE] == 1:
-        t_ref = 288.15 - 0.0065 * p[H_REF]
+    rho = params[RHO]
+    if params[ATMOSPHERE] == 1:
+        t_ref = 288.15 - 0.0065 * params[H_REF]
         rho = rho * ((288.15 + 0.0065 * x[11]) / t_ref) ** (9.80665 / (287.05287 * 0.0065) - 1)
     qbar = 0.5 * rho * va**2
     rates = x[P : R + 1]
-    pn, qn, rn = rates * np.array([p[B], p[C], p[B]]) / (2 * va)
-    m_, a0 = p[STALL_M], p[STALL_ALPHA0]
+    pn, qn, rn = rates * np.array([params[B], params[C], params[B]]) / (2 * va)
+    m_, a0 = params[STALL_M], params[STALL_ALPHA0]
     sigma = (1 + np.exp(-m_ * (alpha - a0)) + np.exp(m_ * (alpha + a0))) / (
         (1 + np.exp(-m_ * (alpha - a0))) * (1 + np.exp(m_ * (alpha + a0)))
     )
-    cl_lin = p[CL_0] + p[CL_ALPHA] * alpha
+    cl_lin = params[CL_0] + params[CL_ALPHA] * alpha
     cl = (1 - sigma) * cl_lin + sigma * 2 * np.sign(alpha) * np.sin(alpha) ** 2 * np.cos(alpha)
-    cd = p[CD_P] + cl_lin**2 / (np.pi * p[E_OSWALD] * p[AR])
-    da, de, dr = delta[DA], delta[DE], delta[DR]
-    lift = qbar * p[S] * (cl + p[CL_Q] * qn + p[CL_DE] * de)
-    drag = qbar * p[S] * (cd + p[CD_Q] * qn + p[CD_DE] * de)
+    cd = params[CD_P] + cl_lin**2 / (np.pi * params[E_OSWALD] * params[AR])
+    da, de, dr = u[DA], u[DE], u[DR]
+    lift = qbar * params[S] * (cl + params[CL_Q] * qn + params[CL_DE] * de)
+    drag = qbar * params[S] * (cd + params[CD_Q] * qn + params[CD_DE] * de)
     lat = np.array([1.0, beta, pn, rn, da, dr])
-    cy = np.dot([p[i] for i in (CY_0, CY_BETA, CY_P, CY_R, CY_DA, CY_DR)], lat)
+    cy = np.dot([params[i] for i in (CY_0, CY_BETA, CY_P, CY_R, CY_DA, CY_DR)], lat)
     cell = np.dot(
-        [p[i] for i in (CELL_0, CELL_BETA, CELL_P, CELL_R, CELL_DA, CELL_DR)],
+        [params[i] for i in (CELL_0, CELL_BETA, CELL_P, CELL_R, CELL_DA, CELL_DR)],
         lat,
     )
-    cn = np.dot([p[i] for i in (CN_0, CN_BETA, CN_P, CN_R, CN_DA, CN_DR)], lat)
-    cm = p[CM_0] + p[CM_ALPHA] * alpha + p[CM_Q] * qn + p[CM_DE] * de
+    cn = np.dot([params[i] for i in (CN_0, CN_BETA, CN_P, CN_R, CN_DA, CN_DR)], lat)
+    cm = params[CM_0] + params[CM_ALPHA] * alpha + params[CM_Q] * qn + params[CM_DE] * de
 
     # propeller: positive root of the motor-torque balance
-    d = p[D_PROP]
-    coef_a = rho * d**5 * p[CQ_0] / (2 * np.pi) ** 2
-    coef_b = rho * d**4 * p[CQ_1] * va / (2 * np.pi) + p[K_Q] * p[K_V] / p[R_MOTOR]
+    d = params[D_PROP]
+    coef_a = rho * d**5 * params[CQ_0] / (2 * np.pi) ** 2
+    coef_b = (
+        rho * d**4 * params[CQ_1] * va / (2 * np.pi) + params[K_Q] * params[K_V] / params[R_MOTOR]
+    )
     coef_c = (
-        rho * d**3 * p[CQ_2] * va**2 - p[K_Q] * p[V_MAX] * throttle / p[R_MOTOR] + p[K_Q] * p[I_0]
+        rho * d**3 * params[CQ_2] * va**2
+        - params[K_Q] * params[V_MAX] * throttle / params[R_MOTOR]
+        + params[K_Q] * params[I_0]
     )
     omega = (-coef_b + np.sqrt(coef_b**2 - 4 * coef_a * coef_c)) / (2 * coef_a)
     n_rev = np.array([omega**2 / (2 * np.pi) ** 2, va * omega / (2 * np.pi), va**2])
-    thrust = np.dot(rho * d ** np.array([4, 3, 2]) * [p[CT_0], p[CT_1], p[CT_2]], n_rev)
-    torque = np.dot(rho * d ** np.array([5, 4, 3]) * [p[CQ_0], p[CQ_1], p[CQ_2]], n_rev)
+    thrust = np.dot(
+        rho * d ** np.array([4, 3, 2]) * [params[CT_0], params[CT_1], params[CT_2]], n_rev
+    )
+    torque = np.dot(
+        rho * d ** np.array([5, 4, 3]) * [params[CQ_0], params[CQ_1], params[CQ_2]], n_rev
+    )
 
     ca, sa = np.cos(alpha), np.sin(alpha)
-    force = np.array([-drag * ca + lift * sa + thrust, qbar * p[S] * cy, -drag * sa - lift * ca])
-    moment = qbar * p[S] * np.array([p[B] * cell, p[C] * cm, p[B] * cn])
-    moment[0] -= p[TORQUE_ON] * torque
+    force = np.array(
+        [-drag * ca + lift * sa + thrust, qbar * params[S] * cy, -drag * sa - lift * ca]
+    )
+    moment = qbar * params[S] * np.array([params[B] * cell, params[C] * cm, params[B] * cn])
+    moment[0] -= params[TORQUE_ON] * torque
     return force, moment
 
 
-def airframe_derivatives(p, x, delta, throttle, wind, t=0.0):
-    """``x' = f(x, u)`` of the bare airframe; same contract as the compiled version."""
-    m0 = p[MASS]
-    mass = max(m0 + p[MASS_RATE] * t, p[MASS_MIN])
-    jx, jy, jz, jxz = (mass / m0) * p[[JX, JY, JZ, JXZ]]
+def airframe_derivatives(t, x, u, params, throttle, wind, out=None):
+    """Eq. (28): ``x' = f(t, x, u)`` of the bare airframe.
+
+    The same order and contract as the compiled
+    :func:`msev_cli.plant.integrate.airframe_derivatives`: the time [s] (mass schedule), the
+    state (12,), the applied deflections ``[delta_A, delta_E, delta_R]`` (3,) [rad], the
+    parameter vector, the throttle and the body-axis wind (3,) [m/s]; ``out`` (12,), optional
+    here, is filled and returned.
+    """
+    m0 = params[MASS]
+    mass = max(m0 + params[MASS_RATE] * t, params[MASS_MIN])
+    jx, jy, jz, jxz = (mass / m0) * params[[JX, JY, JZ, JXZ]]
     inertia = np.array([[jx, 0.0, -jxz], [0.0, jy, 0.0], [-jxz, 0.0, jz]])
-    force, moment = airframe_forces(p, x, delta, throttle, wind)
+    force, moment = airframe_forces(x, u, params, throttle, wind)
     phi, psi, theta = x[PHI], x[PSI], x[THETA]
     rot = _rotation(phi, theta, psi)
     vel = x[U : W + 1]
     omega = x[P : R + 1]
-    g_body = rot.T @ np.array([0.0, 0.0, p[G]])
+    g_body = rot.T @ np.array([0.0, 0.0, params[G]])
     vel_dot = force / mass + g_body - _cross(omega, vel)
     omega_dot = np.linalg.solve(inertia, moment - _cross(omega, inertia @ omega))
     sph, cph, tth, cth = np.sin(phi), np.cos(phi), np.tan(theta), np.cos(theta)
     h = np.array([[1.0, sph * tth, cph * tth], [0.0, cph, -sph], [0.0, sph / cth, cph / cth]])
     phi_dot, theta_dot, psi_dot = h @ omega
-    out = np.empty(12)
+    out = np.empty(N_STATES) if out is None else out
     out[U : W + 1] = vel_dot
     out[P : R + 1] = omega_dot
     out[PHI], out[PSI], out[THETA] = phi_dot, psi_dot, theta_dot
@@ -186,19 +212,25 @@ def airframe_derivatives(p, x, delta, throttle, wind, t=0.0):
     return out
 
 
-def closed_derivatives(p, x, u_cmd, wind, t=0.0):
-    """``x' = f(x, u_cmd)`` with the thrust rule, the lateral loop and the saturation closed."""
-    sat = p[SATURATION]
+def closed_derivatives(t, x, u_cmd, params, wind, out=None):
+    """``x' = f(t, x, u_cmd)`` with the thrust rule, the lateral loop and the saturation closed.
+
+    The same order and contract as the compiled
+    :func:`msev_cli.plant.integrate.closed_derivatives`; ``out`` is optional here.
+    """
+    sat = params[SATURATION]
     delta = np.array(u_cmd, dtype=float)
-    if p[LAT_ON]:
+    if params[LAT_ON]:
         y_dot = (_rotation(x[PHI], x[THETA], x[PSI]) @ x[U : W + 1])[1]
-        phi_max = p[PHI_CMD_MAX]
-        phi_cmd = min(max(-p[K_Y] * x[Y] - p[K_YDOT] * y_dot, -phi_max), phi_max)
-        delta[DA] += p[K_PHI] * (phi_cmd - x[PHI]) - p[K_P] * x[P]
-        delta[DR] += p[K_R] * x[R]
+        phi_max = params[PHI_CMD_MAX]
+        phi_cmd = min(max(-params[K_Y] * x[Y] - params[K_YDOT] * y_dot, -phi_max), phi_max)
+        delta[DA] += params[K_PHI] * (phi_cmd - x[PHI]) - params[K_P] * x[P]
+        delta[DR] += params[K_R] * x[R]
     delta = np.clip(delta, -sat, sat)
-    throttle = p[THROTTLE_REF]
-    if p[THRUST_RULE] == 1:
-        throttle += p[K_AIRSPEED] * (p[AIRSPEED_REF] - np.linalg.norm(x[U : W + 1] - wind))
-    throttle = min(max(throttle, p[THROTTLE_MIN]), p[THROTTLE_MAX])
-    return airframe_derivatives(p, x, delta, throttle, wind, t)
+    throttle = params[THROTTLE_REF]
+    if params[THRUST_RULE] == 1:
+        throttle += params[K_AIRSPEED] * (
+            params[AIRSPEED_REF] - np.linalg.norm(x[U : W + 1] - wind)
+        )
+    throttle = min(max(throttle, params[THROTTLE_MIN]), params[THROTTLE_MAX])
+    return airframe_derivatives(t, x, delta, params, throttle, wind, out)

@@ -37,6 +37,8 @@ from .integrate import airframe_derivatives
 from .params import SATURATION
 from .state import DA, DE, DR, N_STATES, THETA, U, V, W, Z
 
+__all__ = ["TrimResult", "trim"]
+
 
 @dataclass(frozen=True)
 class TrimResult:
@@ -83,6 +85,13 @@ def _state(z, airspeed, altitude, gamma):
     x[THETA] = alpha + np.arcsin(np.sin(gamma) / np.cos(beta))
     x[Z] = -altitude
     return x
+
+
+def _surfaces(z):
+    """The deflections ``u = [delta_A, delta_E, delta_R]`` of the unknowns ``z``."""
+    u = np.empty(3)
+    u[DA], u[DE], u[DR] = z[4], z[2], z[5]
+    return u
 
 
 def _state_ls(z, airspeed, altitude):
@@ -134,7 +143,7 @@ def trim(params, airspeed, altitude, gamma=0.0, t=0.0, *, method="exact", key="p
 
         def residual(z):
             x = _state(z, airspeed, altitude, gamma)
-            airframe_derivatives(x, z[4], z[2], z[5], z[3], wind, t, params, out)
+            airframe_derivatives(t, x, _surfaces(z), params, z[3], wind, out)
             return out[:6].copy()
 
         z0 = np.array([0.05, 0.0, -0.1, 0.6, 0.0, 0.0])
@@ -145,7 +154,7 @@ def trim(params, airspeed, altitude, gamma=0.0, t=0.0, *, method="exact", key="p
 
         def residual(z):
             x = _state_ls(z, airspeed, altitude)
-            airframe_derivatives(x, z[4], z[2], z[5], z[3], wind, t, params, out)
+            airframe_derivatives(t, x, _surfaces(z), params, z[3], wind, out)
             return np.concatenate(([out[Z] + airspeed * np.sin(gamma)], out[:6]))
 
         z0 = np.array([0.05, 0.05 + gamma, -0.1, 0.6, 0.0, 0.0])
