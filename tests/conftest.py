@@ -32,3 +32,12 @@ def run_cli(*args, cwd=None, timeout=300, env=None):
 @pytest.fixture
 def cfg_factory():
     return config
+
+
+@pytest.fixture(scope="session")
+def aerosonde():
+    """The default aircraft model, ``msev_cli.plant.load("aerosonde")``, built once per session
+    (per worker): tests must not change it."""
+    from msev_cli.plant import load
+
+    return load("aerosonde")

@@ -12,13 +12,8 @@ from msev_cli.plant import integrate, load
 from msev_cli.plant import state as st
 
 
-@pytest.fixture(scope="module")
-def plant():
-    return load("aerosonde")
-
-
-def disturbed_start(plant):
-    tr = plant.trim()
+def disturbed_start(aerosonde):
+    tr = aerosonde.trim()
     x0 = tr.x.copy()
     x0[[st.P, st.Q, st.R, st.PHI, st.V]] = [0.05, 0.1, -0.05, 0.1, 0.5]
     u = np.array([0.01, tr.u[st.DE] - 0.05, 0.02])
@@ -26,7 +21,7 @@ def disturbed_start(plant):
     return x0, u, wind
 
 
-def test_one_sample_matches_solve_ivp(plant):
+def test_one_sample_matches_solve_ivp(aerosonde):
     """Default substep: error over one T = 0.5 s sample <= 1e-6 relative (per component,
     relative to max(|x|, 1)) against RK45 at rtol 1e-10 on the same right-hand side."""
     burning = load("aerosonde", mass_rate=-0.01)  # the start time matters: the mass changes
@@ -66,7 +61,7 @@ def test_simulation_matches_solve_ivp_over_many_samples():
     assert np.max(np.abs(traj[-1] - x) / np.maximum(np.abs(x), 1.0)) <= k * 1e-6
 
 
-def test_step_is_numba_callable_and_consistent(plant):
+def test_step_is_numba_callable_and_consistent(aerosonde):
     """integrate.step is a compiled function; Aircraft.step and simulate wrap it exactly."""
     from numba import njit
 
@@ -78,30 +73,30 @@ def test_step_is_numba_callable_and_consistent(plant):
                 return x
         return x
 
-    x0, u, wind = disturbed_start(plant)
-    a = ten_steps(x0, u, plant.params, wind, 0.5, plant.n_sub)
-    traj = plant.simulate(0.0, x0, np.tile(u, (10, 1)), np.tile(wind, (10, 1)), T=0.5)
+    x0, u, wind = disturbed_start(aerosonde)
+    a = ten_steps(x0, u, aerosonde.params, wind, 0.5, aerosonde.n_sub)
+    traj = aerosonde.simulate(0.0, x0, np.tile(u, (10, 1)), np.tile(wind, (10, 1)), T=0.5)
     np.testing.assert_array_equal(a, traj[-1])
     b = x0
     for k in range(10):
-        b = plant.step(k * 0.5, b, u, wind, T=0.5)
+        b = aerosonde.step(k * 0.5, b, u, wind, T=0.5)
     np.testing.assert_array_equal(a, b)
 
 
-def test_saturation_inside_step(plant):
-    tr = plant.trim()
-    at_limit = plant.step(0.0, tr.x, [0.0, 0.25, 0.0], T=0.5)
-    beyond = plant.step(0.0, tr.x, [0.0, 3.0, 0.0], T=0.5)
+def test_saturation_inside_step(aerosonde):
+    tr = aerosonde.trim()
+    at_limit = aerosonde.step(0.0, tr.x, [0.0, 0.25, 0.0], T=0.5)
+    beyond = aerosonde.step(0.0, tr.x, [0.0, 3.0, 0.0], T=0.5)
     np.testing.assert_array_equal(at_limit, beyond)
-    u, throttle = plant.applied_inputs(tr.x, [1.0, -1.0, -1.0])
+    u, throttle = aerosonde.applied_inputs(tr.x, [1.0, -1.0, -1.0])
     assert np.all(np.abs(u) <= 0.25) and 0.0 <= throttle <= 1.0
 
 
-def test_compiled_step_is_cached_on_disk(plant):
+def test_compiled_step_is_cached_on_disk(aerosonde):
     """A fresh interpreter loads step from the on-disk cache instead of compiling it."""
     assert type(integrate.step._cache).__name__ == "FunctionCache"
-    tr = plant.trim()  # compile (or load) it here first, with the types the subprocess uses
-    integrate.step(0.0, tr.x, tr.u, plant.params, np.zeros(3), 0.5, plant.n_sub)
+    tr = aerosonde.trim()  # compile (or load) it here first, with the types the subprocess uses
+    integrate.step(0.0, tr.x, tr.u, aerosonde.params, np.zeros(3), 0.5, aerosonde.n_sub)
     code = (
         "import numpy as np\n"
         "from msev_cli.plant import integrate, load\n"
@@ -117,9 +112,9 @@ def test_compiled_step_is_cached_on_disk(plant):
 
 
 # ---------------------------------------------------------------- the model's domain
-def test_domain_error_codes(plant):
-    tr = plant.trim()
-    assert integrate.domain_error(tr.x, plant.params) == 0
+def test_domain_error_codes(aerosonde):
+    tr = aerosonde.trim()
+    assert integrate.domain_error(tr.x, aerosonde.params) == 0
     cases = {
         integrate.DOMAIN_NAN: {st.Q: np.nan},
         integrate.DOMAIN_AIRSPEED: {st.U: 3.0, st.W: 0.0},
@@ -130,33 +125,33 @@ def test_domain_error_codes(plant):
         x = tr.x.copy()
         for i, v in change.items():
             x[i] = v
-        assert integrate.domain_error(x, plant.params) == code
-        assert plant.domain_error(x) == code
+        assert integrate.domain_error(x, aerosonde.params) == code
+        assert aerosonde.domain_error(x) == code
         assert code in integrate.DOMAIN_REASONS
 
 
-def test_failure_reports_step_and_reason(plant):
-    tr = plant.trim()
+def test_failure_reports_step_and_reason(aerosonde):
+    tr = aerosonde.trim()
     k = 200
     # full nose-down elevator: a dive through theta = -85 deg after a few samples
     with pytest.raises(SimulationFailure, match="theta") as info:
-        plant.simulate(0.0, tr.x, np.tile([0.0, 0.25, 0.0], (k, 1)), T=0.5)
+        aerosonde.simulate(0.0, tr.x, np.tile([0.0, 0.25, 0.0], (k, 1)), T=0.5)
     assert 0 < info.value.step < k
     assert np.all(np.isfinite(info.value.trajectory[: info.value.step + 1]))
     # a NaN in the wind at sample 50: reported at sample 51, not propagated silently
     wind = np.zeros((k, 3))
     wind[50, 1] = np.nan
     with pytest.raises(SimulationFailure, match="NaN") as info:
-        plant.simulate(0.0, tr.x, np.tile(tr.u * [0, 1, 0], (k, 1)), wind, T=0.5)
+        aerosonde.simulate(0.0, tr.x, np.tile(tr.u * [0, 1, 0], (k, 1)), wind, T=0.5)
     assert info.value.step == 51
     # a start below the minimum airspeed fails at step 0
     x0 = tr.x.copy()
     x0[st.U] = 4.0
     with pytest.raises(SimulationFailure, match="min_airspeed") as info:
-        plant.simulate(0.0, x0, np.tile(tr.u, (3, 1)), T=0.5)
+        aerosonde.simulate(0.0, x0, np.tile(tr.u, (3, 1)), T=0.5)
     assert info.value.step == 0
     # Aircraft.step checks too
     x0 = tr.x.copy()
     x0[st.THETA] = np.radians(88.0)
     with pytest.raises(SimulationFailure, match="theta"):
-        plant.step(0.0, x0, tr.u, T=0.5)
+        aerosonde.step(0.0, x0, tr.u, T=0.5)

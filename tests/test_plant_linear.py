@@ -58,11 +58,6 @@ def to_published(A, b_de, b_dt):
     return a_lon, b_lon
 
 
-@pytest.fixture(scope="module")
-def plant():
-    return load("aerosonde")
-
-
 def published_trim_point():
     x = np.zeros(st.N_STATES)
     va, alpha = PUB_TRIM["airspeed"], PUB_TRIM["alpha"]
@@ -88,10 +83,10 @@ def test_trim_reproduces_published_digits():
     assert round(tr.x[st.W], 6) == 1.249755
 
 
-def test_exact_trim_is_an_equilibrium(plant):
+def test_exact_trim_is_an_equilibrium(aerosonde):
     for gamma in (0.0, 0.08, -0.08):
-        tr = plant.trim(25.0, 100.0, gamma=gamma)
-        xdot = plant.derivatives(0.0, tr.x, tr.u, throttle=tr.throttle)
+        tr = aerosonde.trim(25.0, 100.0, gamma=gamma)
+        xdot = aerosonde.derivatives(0.0, tr.x, tr.u, throttle=tr.throttle)
         np.testing.assert_allclose(xdot[: st.PHI], 0.0, atol=1e-10)
         np.testing.assert_allclose(xdot[[st.PHI, st.THETA, st.PSI]], 0.0, atol=1e-15)
         va = np.linalg.norm(tr.x[[st.U, st.V, st.W]])
@@ -108,13 +103,13 @@ def test_trim_without_torque_is_symmetric():
     assert abs(tr.beta) < 1e-14 and np.all(np.abs(tr.u[[st.DA, st.DR]]) < 1e-14)
 
 
-def test_trim_out_of_envelope_is_a_clear_error(plant):
+def test_trim_out_of_envelope_is_a_clear_error(aerosonde):
     from msev_cli.errors import ConfigError
 
     with pytest.raises(ConfigError, match="saturation"):
-        plant.trim(15.0, 100.0)
+        aerosonde.trim(15.0, 100.0)
     with pytest.raises(ConfigError, match="throttle"):
-        plant.trim(35.0, 100.0, gamma=0.1)
+        aerosonde.trim(35.0, 100.0, gamma=0.1)
 
 
 # ---------------------------------------------------------------- linearisation
@@ -127,18 +122,20 @@ def central_differences(f, z0, h):
     return np.column_stack(cols)
 
 
-def test_linearization_matches_central_differences(plant):
+def test_linearization_matches_central_differences(aerosonde):
     rng = np.random.default_rng(3)
-    tr = plant.trim()
+    tr = aerosonde.trim()
     x = tr.x + rng.normal(scale=[0.5, 0.3, 0.3, 0.05, 0.05, 0.05, 0.1, 0.1, 0.05, 5, 5, 5])
     u = tr.u + rng.normal(scale=0.02, size=3)
     wind = np.array([0.7, -0.4, 0.3])
-    A, B, b_t = plant.linearize(10.0, x, u, throttle=0.6, wind=wind, return_throttle=True)
+    A, B, b_t = aerosonde.linearize(10.0, x, u, throttle=0.6, wind=wind, return_throttle=True)
     h = 1e-6 * np.maximum(1.0, np.abs(x))
-    A_fd = central_differences(lambda z: plant.derivatives(10.0, z, u, 0.6, wind), x, h)
-    B_fd = central_differences(lambda v: plant.derivatives(10.0, x, v, 0.6, wind), u, [1e-6] * 3)
+    A_fd = central_differences(lambda z: aerosonde.derivatives(10.0, z, u, 0.6, wind), x, h)
+    B_fd = central_differences(
+        lambda v: aerosonde.derivatives(10.0, x, v, 0.6, wind), u, [1e-6] * 3
+    )
     bt_fd = central_differences(
-        lambda v: plant.derivatives(10.0, x, u, v[0], wind), np.array([0.6]), [1e-6]
+        lambda v: aerosonde.derivatives(10.0, x, u, v[0], wind), np.array([0.6]), [1e-6]
     )[:, 0]
     scale = np.max(np.abs(A_fd), axis=1, keepdims=True) + 1.0
     np.testing.assert_allclose(A / scale, A_fd / scale, atol=1e-7)
@@ -168,17 +165,17 @@ def test_closed_loop_linearization_matches_central_differences(rule):
     assert np.max(np.abs(A - A_bare)) > 0.1
 
 
-def test_published_longitudinal_model(plant):
+def test_published_longitudinal_model(aerosonde):
     """A_lon, B_lon: the companion code's forward differences (step 0.01) of msev's model at the
     published trim reproduce the published matrices to 1e-3 relative, element by element."""
     x, u, dt = published_trim_point()
-    f0 = plant.derivatives(0.0, x, u, dt)
+    f0 = aerosonde.derivatives(0.0, x, u, dt)
     eps = 0.01
     A = np.column_stack(
-        [(plant.derivatives(0.0, x + eps * np.eye(12)[j], u, dt) - f0) / eps for j in range(12)]
+        [(aerosonde.derivatives(0.0, x + eps * np.eye(12)[j], u, dt) - f0) / eps for j in range(12)]
     )
-    b_de = (plant.derivatives(0.0, x, u + eps * np.eye(3)[st.DE], dt) - f0) / eps
-    b_dt = (plant.derivatives(0.0, x, u, dt + eps) - f0) / eps
+    b_de = (aerosonde.derivatives(0.0, x, u + eps * np.eye(3)[st.DE], dt) - f0) / eps
+    b_dt = (aerosonde.derivatives(0.0, x, u, dt + eps) - f0) / eps
     a_lon, b_lon = to_published(A, b_de, b_dt)
     for ours, pub in ((a_lon, PUB_A_LON), (b_lon, PUB_B_LON)):
         zero = pub == 0
@@ -186,11 +183,11 @@ def test_published_longitudinal_model(plant):
         np.testing.assert_allclose(ours[~zero], pub[~zero], rtol=1e-3)
 
 
-def test_exact_longitudinal_model_has_published_modes(plant):
+def test_exact_longitudinal_model_has_published_modes(aerosonde):
     """The exact (complex-step) A_lon at the published trim has the published modes, and
     differs from the published A_lon only by the forward-difference error."""
     x, u, dt = published_trim_point()
-    A, B, b_t = plant.linearize(0.0, x, u, throttle=dt, return_throttle=True)
+    A, B, b_t = aerosonde.linearize(0.0, x, u, throttle=dt, return_throttle=True)
     a_lon, _ = to_published(A, B[:, st.DE], b_t)
     lam = np.linalg.eigvals(a_lon)
     lam = lam[np.argsort(-np.abs(lam))]
@@ -205,26 +202,26 @@ def test_exact_longitudinal_model_has_published_modes(plant):
     )
 
 
-def test_discretize_is_exact_zoh(plant):
-    tr = plant.trim()
-    A, B = plant.linearize(0.0, tr.x, tr.u * [0, 1, 0], closed_loop=True)
-    Ad, Bd = plant.discretize(A, B, 0.5)
+def test_discretize_is_exact_zoh(aerosonde):
+    tr = aerosonde.trim()
+    A, B = aerosonde.linearize(0.0, tr.x, tr.u * [0, 1, 0], closed_loop=True)
+    Ad, Bd = aerosonde.discretize(A, B, 0.5)
     Ad2, Bd2, *_ = cont2discrete((A, B, np.eye(12), np.zeros((12, 3))), 0.5, method="zoh")
     np.testing.assert_allclose(Ad, Ad2, rtol=1e-10, atol=1e-12)
     np.testing.assert_allclose(Bd, Bd2, rtol=1e-10, atol=1e-12)
 
 
-def test_discrete_model_predicts_a_small_nonlinear_step(plant):
+def test_discrete_model_predicts_a_small_nonlinear_step(aerosonde):
     """Linearise the closed loop at trim; a 0.005 rad elevator step over one sample moves the
     nonlinear state as Bd predicts, to second order."""
-    tr = plant.trim()
+    tr = aerosonde.trim()
     u0 = np.array([0.0, tr.u[st.DE], 0.0])
     x0 = tr.x
-    A, B = plant.linearize(0.0, x0, u0, closed_loop=True)
-    Ad, Bd = plant.discretize(A, B, 0.5)
-    drift = plant.step(0.0, x0, u0, T=0.5) - x0
+    A, B = aerosonde.linearize(0.0, x0, u0, closed_loop=True)
+    Ad, Bd = aerosonde.discretize(A, B, 0.5)
+    drift = aerosonde.step(0.0, x0, u0, T=0.5) - x0
     du = np.array([0.0, 0.005, 0.0])
-    dx_nl = plant.step(0.0, x0, u0 + du, T=0.5) - x0 - drift
+    dx_nl = aerosonde.step(0.0, x0, u0 + du, T=0.5) - x0 - drift
     dx_lin = Bd @ du
     np.testing.assert_allclose(dx_nl[[st.W, st.Q, st.THETA, st.Z]],
                                dx_lin[[st.W, st.Q, st.THETA, st.Z]], rtol=0.02)  # fmt: skip
@@ -270,11 +267,11 @@ def test_thrust_rule_changes_the_time_constant():
     assert 2.5 < taus["autothrottle"] < 3.1
 
 
-def test_armax_time_constant_matches_continuous_definition(plant):
+def test_armax_time_constant_matches_continuous_definition(aerosonde):
     """Poles z = exp(lambda T) of the discretised longitudinal modes, plus the Z integrator at
     z = 1, give the same dominant time constant from the A polynomial."""
-    tr = plant.trim()
-    A, B = plant.linearize(0.0, tr.x, tr.u * [0, 1, 0], closed_loop=True)
+    tr = aerosonde.trim()
+    A, B = aerosonde.linearize(0.0, tr.x, tr.u * [0, 1, 0], closed_loop=True)
     T = 0.5
     modes = longitudinal_modes(A, B)
     z = np.concatenate((np.exp(modes * T), [1.0]))

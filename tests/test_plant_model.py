@@ -9,7 +9,6 @@ Reference values, copied here so that tests need nothing outside the repository:
 """
 
 import numpy as np
-import pytest
 from numba import njit
 
 from msev_cli.plant import load, numpy_model
@@ -43,11 +42,6 @@ BRICK_RATES_DEG = {
 }
 
 
-@pytest.fixture(scope="module")
-def plant():
-    return load("aerosonde")
-
-
 def case1():
     x = np.zeros(st.N_STATES)
     x[st.U] = CASE1_STATE["u"]
@@ -65,18 +59,18 @@ def test_state_constants():
     assert st.INPUT_NAMES == ("delta_A", "delta_E", "delta_R")
 
 
-def test_case1_forces_and_moments(plant):
+def test_case1_forces_and_moments(aerosonde):
     x, u, dt = case1()
-    fm = plant.forces_moments(0.0, x, u, throttle=dt)
+    fm = aerosonde.forces_moments(0.0, x, u, throttle=dt)
     np.testing.assert_allclose(fm.thrust, CASE1_THRUST, rtol=1e-6)
     np.testing.assert_allclose(fm.torque, CASE1_TORQUE, rtol=1e-6)
     np.testing.assert_allclose(fm.force, CASE1_FORCE, rtol=1e-6)
     np.testing.assert_allclose(fm.moment, CASE1_MOMENT, rtol=1e-6)
 
 
-def test_case1_derivatives(plant):
+def test_case1_derivatives(aerosonde):
     x, u, dt = case1()
-    xdot = plant.derivatives(0.0, x, u, throttle=dt)
+    xdot = aerosonde.derivatives(0.0, x, u, throttle=dt)
     for index, ref in CASE1_DERIV.items():
         np.testing.assert_allclose(xdot[index], ref, rtol=1e-6, err_msg=st.STATE_NAMES[index])
     # kinematics of level flight along X at 25 m/s
@@ -84,10 +78,10 @@ def test_case1_derivatives(plant):
     np.testing.assert_allclose(xdot[[st.X, st.Y, st.Z]], [25.0, 0.0, 0.0], atol=1e-12)
 
 
-def test_case1_without_torque_changes_roll_only(plant):
+def test_case1_without_torque_changes_roll_only(aerosonde):
     x, u, dt = case1()
     off = load("aerosonde", torque=False)
-    fm_on = plant.forces_moments(0.0, x, u, throttle=dt)
+    fm_on = aerosonde.forces_moments(0.0, x, u, throttle=dt)
     fm_off = off.forces_moments(0.0, x, u, throttle=dt)
     np.testing.assert_allclose(fm_on.moment[0] - fm_off.moment[0], -CASE1_TORQUE, rtol=1e-12)
     np.testing.assert_array_equal(fm_on.force, fm_off.force)
@@ -141,12 +135,12 @@ def test_rigid_body_gravity_and_kinematics():
     np.testing.assert_array_equal(out[3:], 0.0)
 
 
-def test_compiled_model_equals_independent_numpy_form(plant):
+def test_compiled_model_equals_independent_numpy_form(aerosonde):
     """c1..c9 scalar form (ERRATA) against J w' = M - w x Jw with the full inertia matrix and
     the direction-cosine matrix, at a state with every term non-zero."""
     rng = np.random.default_rng(7)
     p_mass = load("aerosonde", mass_rate=-0.01)
-    for model in (plant, p_mass):
+    for model in (aerosonde, p_mass):
         for _ in range(5):
             x = np.array([24.0, 1.0, 2.0, 0.3, -0.2, 0.1, 0.4, 0.7, 0.2, 10.0, -5.0, -120.0])
             x += rng.normal(scale=0.05, size=12)
@@ -161,20 +155,20 @@ def test_compiled_model_equals_independent_numpy_form(plant):
             np.testing.assert_allclose(a, b, rtol=1e-11, atol=1e-12)
 
 
-def test_wind_enters_through_relative_velocity(plant):
+def test_wind_enters_through_relative_velocity(aerosonde):
     """A body-axis air-mass velocity equal to the body velocity means zero airspeed change
     when both shift together: f(x + d, wind + d) has the same forces as f(x, wind)."""
     x, u, dt = case1()
     d = np.array([1.5, -0.7, 0.4])
-    fm0 = plant.forces_moments(0.0, x, u, throttle=dt, gravity=False)
+    fm0 = aerosonde.forces_moments(0.0, x, u, throttle=dt, gravity=False)
     x2 = x.copy()
     x2[[st.U, st.V, st.W]] += d
-    fm1 = plant.forces_moments(0.0, x2, u, throttle=dt, wind=d, gravity=False)
+    fm1 = aerosonde.forces_moments(0.0, x2, u, throttle=dt, wind=d, gravity=False)
     np.testing.assert_allclose(fm1.force, fm0.force, rtol=1e-13, atol=1e-13)
     np.testing.assert_allclose(fm1.moment, fm0.moment, rtol=1e-13, atol=1e-13)
     # and a head wind (air mass moving towards -x) raises the airspeed: more lift, so a more
     # negative fz (z is down), at the same ground speed
-    fm2 = plant.forces_moments(0.0, x, u, throttle=dt, wind=[-3.0, 0.0, 0.0], gravity=False)
+    fm2 = aerosonde.forces_moments(0.0, x, u, throttle=dt, wind=[-3.0, 0.0, 0.0], gravity=False)
     assert fm2.force[2] < fm0.force[2]
 
 
