@@ -6,7 +6,7 @@ from omegaconf import OmegaConf
 
 from msev_cli.errors import ConfigError
 from msev_cli.plant import Aircraft, load, load_config, validate
-from msev_cli.plant import params as pi
+from msev_cli.plant import params as layout
 from msev_cli.plant import state as st
 
 
@@ -14,7 +14,7 @@ def test_load_default_plant():
     plant = load()
     assert isinstance(plant, Aircraft) and plant.name == "aerosonde"
     assert plant.saturation == 0.25 and plant.n_sub == 50 and plant.dt_sub == 0.01
-    assert plant.params.shape == (pi.N_PARAMS,) and plant.params.dtype == np.float64
+    assert plant.params.shape == (layout.N_PARAMS,) and plant.params.dtype == np.float64
     cfg = load_config()
     assert cfg["kind"] == "aircraft" and cfg["mass_rate"] == 0.0 and cfg["torque"] is True
     # throttle_ref null -> the level trim throttle at airspeed_ref
@@ -23,16 +23,17 @@ def test_load_default_plant():
 
 def test_overrides_dotted_and_nested():
     plant = load("aerosonde", **{"thrust.rule": "fixed"}, lateral={"enabled": False}, mass=12.0)
-    assert plant.params[pi.THRUST_RULE] == 0 and plant.params[pi.LAT_ON] == 0
-    assert plant.params[pi.MASS] == 12.0
-    assert plant.params[pi.K_PHI] == load().params[pi.K_PHI]  # the rest is kept
+    assert plant.params[layout.THRUST_RULE] == 0 and plant.params[layout.LAT_ON] == 0
+    assert plant.params[layout.MASS] == 12.0
+    assert plant.params[layout.K_PHI] == load().params[layout.K_PHI]  # the rest is kept
 
 
-def test_from_config_accepts_dictconfig():
+def test_validate_accepts_dictconfig_and_returns_the_plain_section_from_config_builds():
     section = OmegaConf.create(load_config())
-    plant = Aircraft.from_config(section, T=0.25)
-    assert plant.n_sub == 25
-    validate(section)
+    cfg = validate(section, T=0.25)
+    assert type(cfg) is dict and cfg == load_config()
+    plant = Aircraft.from_config(cfg, T=0.25)
+    assert plant.n_sub == 25 and plant.config == cfg
 
 
 def test_unknown_plant_is_named():
@@ -67,8 +68,31 @@ def test_bad_values_name_the_key(override, key):
         validate(cfg)
     assert info.value.key == key
     assert key in str(info.value)
-    with pytest.raises(ConfigError):
-        Aircraft.from_config(cfg)
+    with pytest.raises(ConfigError) as info:  # the notebook entry point validates too
+        load("aerosonde", **override)
+    assert info.value.key == key
+
+
+def test_the_true_plant_section_is_named_truth():
+    from msev_cli.cli import compose_config
+    from msev_cli.plant.aircraft_config import validate_aircraft
+    from msev_cli.schema import validate as validate_run
+
+    bad = load_config("aerosonde", mass=-1.0)
+    with pytest.raises(ConfigError) as info:
+        validate_aircraft(bad, key="truth")
+    assert info.value.key == "truth.mass"
+    heavy_min = load_config("aerosonde", mass_min=20.0)
+    with pytest.raises(ConfigError, match=r"truth\.mass_min=20\.0: must be <= truth\.mass"):
+        validate_aircraft(heavy_min, key="truth")
+    # the run schema validates the truth section once, with its own key
+    run = compose_config([])
+    run["truth"] = bad
+    with pytest.raises(ConfigError) as info:
+        validate_run(run)
+    assert info.value.key == "truth.mass"
+    run["truth"] = load_config("aerosonde", mass=12.0)
+    assert validate_run(run)["truth"] == run["truth"]
 
 
 def test_inertia_message_says_positive_definite():
@@ -99,8 +123,9 @@ def test_bad_sample_time():
     with pytest.raises(ConfigError) as info:
         validate(load_config(), T=0.0, T_key="controller.T")
     assert info.value.key == "controller.T"
-    with pytest.raises(ConfigError):
-        Aircraft.from_config(load_config(), T=-1.0)
+    with pytest.raises(ConfigError) as info:
+        load("aerosonde", T=-1.0)
+    assert info.value.key == "T"
     with pytest.raises(ConfigError):
         plant.discretize(np.eye(2), np.ones((2, 1)), 0.0)
 

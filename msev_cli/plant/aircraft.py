@@ -26,6 +26,11 @@ from .state import DA, DE, DR, N_INPUTS, N_STATES, PHI, THETA, U, V, W
 from .trim import TrimResult, trim
 
 
+def _substeps(T, dt_sub):
+    """``ceil(T / dt_sub)``, at least 1, for a checked ``T``."""
+    return max(1, math.ceil(float(T) / dt_sub - 1e-9))
+
+
 @dataclass(frozen=True)
 class ForcesMoments:
     """Body-axis forces and moments at one state (see :meth:`Aircraft.forces_moments`).
@@ -81,24 +86,31 @@ class Aircraft:
         self.saturation = float(params[SATURATION])
         self.dt_sub = float(config["dt_sub"])
         self.sample_time = float(sample_time)
-        self.n_sub = self.n_substeps(sample_time)
+        self.n_sub = _substeps(sample_time, self.dt_sub)
         self.trim_point = trim_point
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def from_config(cls, section, *, T=0.5, T_key="T"):
-        """Build from a composed ``plant`` section (a mapping or ``DictConfig``).
+    def from_config(cls, section, *, T=0.5):
+        """Build from a validated ``plant`` section, which is trusted, not checked again.
+
+        Validate it first with :func:`msev_cli.plant.validate` (the run schema does, once);
+        :func:`msev_cli.plant.load` does both.
 
         Parameters
         ----------
         section : Mapping
-            The plant section, validated here (:func:`msev_cli.plant.validate`).
+            The plant section, as :func:`msev_cli.plant.validate` returns it (with the same
+            ``T``); copied as a plain dict.
         T : float
             Sampling period [s] for :attr:`n_sub` (the paper's 0.5 s by default).
-        T_key : str
-            Config key of ``T`` for error messages.
+
+        Raises
+        ------
+        ConfigError
+            No steady flight exists at the configured trim (``plant.trim``) or at the
+            autothrottle's ``airspeed_ref`` (``plant.thrust``).
         """
-        _config.validate_aircraft(section, T=T, T_key=T_key)
         cfg = _config.to_dict(section)
         params = _config.pack(cfg, throttle_ref=0.5)
         tcfg = cfg["trim"]
@@ -115,9 +127,12 @@ class Aircraft:
         return cls(cfg, params, level, sample_time=T)
 
     def n_substeps(self, T):
-        """RK4 substeps for a sample of ``T`` seconds: ``ceil(T / dt_sub)`` (at least 1)."""
+        """RK4 substeps for a sample of ``T`` seconds: ``ceil(T / dt_sub)`` (at least 1).
+
+        Raises :class:`~msev_cli.errors.ConfigError` unless ``T > 0`` and ``dt_sub <= T``.
+        """
         _config.check_sample_time(T, self.dt_sub)
-        return max(1, math.ceil(float(T) / self.dt_sub - 1e-9))
+        return _substeps(T, self.dt_sub)
 
     @property
     def throttle_ref(self):

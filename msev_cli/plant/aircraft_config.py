@@ -1,9 +1,11 @@
-"""Validation of the ``plant`` config section and packing into the parameter vector.
+"""Validation of an aircraft's config section and packing into the parameter vector.
 
-:func:`validate` checks every key of an ``kind: aircraft`` section before any work and raises
-:class:`msev_cli.errors.ConfigError` naming the key as the user types it (``plant.mass``,
-``plant.inertia.Jxz``, ...). :func:`pack` turns a valid section into the float64 vector of
-:mod:`msev_cli.plant.params`.
+:func:`validate_aircraft` checks every key of a ``kind: aircraft`` section before any work and
+raises :class:`msev_cli.errors.ConfigError` naming the key as the user types it (``plant.mass``,
+``plant.inertia.Jxz``, or ``truth.mass`` for the true plant's section, ...). It is the one check
+of the section: the run schema calls it once (:func:`msev_cli.plant.aircraft_loop.validate`) and
+keeps the plain dict it returns, and :meth:`msev_cli.plant.aircraft.Aircraft.from_config` trusts
+that. :func:`pack` turns a valid section into the float64 vector of :mod:`msev_cli.plant.params`.
 """
 
 import math
@@ -13,8 +15,12 @@ import numpy as np
 
 from msev_cli.errors import ConfigError
 
+from ..validators import as_finite
 from . import params as layout
 
+__all__ = ["PREFIX", "check_sample_time", "pack", "to_dict", "validate_aircraft"]
+
+#: The config key of the model's section, the default prefix of the keys in messages.
 PREFIX = "plant"
 
 _AERO_KEYS = {
@@ -111,12 +117,8 @@ _SCHEMA = {
 _SUBSECTIONS = {sub for sub, _ in _SCHEMA if sub}
 
 
-def _key(sub, name):
-    return ".".join(part for part in (PREFIX, sub, name) if part)
-
-
-def _is_number(value):
-    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+def _key(prefix, sub, name):
+    return ".".join(part for part in (prefix, sub, name) if part)
 
 
 def _check(key, value, rule):
@@ -144,9 +146,7 @@ def _check(key, value, rule):
         if value is None:
             return
         rule = "throttle"
-    if not _is_number(value) or not math.isfinite(float(value)):
-        raise ConfigError(key, value, "must be a finite number")
-    v = float(value)
+    v = as_finite(key, value)
     if rule == "positive" and not v > 0:
         raise ConfigError(key, value, "must be > 0")
     if rule == "nonnegative" and not v >= 0:
@@ -159,8 +159,9 @@ def _check(key, value, rule):
         raise ConfigError(key, value, "must be in (0, 90) deg")
 
 
-def to_dict(section):
-    """A plain nested ``dict`` from a mapping or an omegaconf ``DictConfig``."""
+def to_dict(section, key=PREFIX):
+    """A plain nested ``dict`` from a mapping or an omegaconf ``DictConfig`` (a copy of the
+    mappings; ``key`` names the section in the error for anything else)."""
     try:
         from omegaconf import DictConfig, OmegaConf
     except ImportError:  # pragma: no cover - omegaconf is a dependency
@@ -168,77 +169,90 @@ def to_dict(section):
     if isinstance(section, DictConfig):
         return OmegaConf.to_container(section, resolve=True)
     if not isinstance(section, Mapping):
-        raise ConfigError(PREFIX, section, "must be a mapping")
+        raise ConfigError(key, section, "must be a mapping")
     return {k: (to_dict(v) if isinstance(v, Mapping) else v) for k, v in section.items()}
 
 
-def _get(cfg, sub, name):
+def _get(cfg, prefix, sub, name):
     container = cfg if not sub else cfg.get(sub)
     if not isinstance(container, Mapping):
-        raise ConfigError(_key(sub, ""), container, "must be a mapping")
+        raise ConfigError(_key(prefix, sub, ""), container, "must be a mapping")
     if name not in container:
-        raise ConfigError(_key(sub, name), None, "is required")
+        raise ConfigError(_key(prefix, sub, name), None, "is required")
     return container[name]
 
 
-def validate_aircraft(section, *, T=None, T_key="T"):
-    """Check an ``kind: aircraft`` plant section; raise :class:`ConfigError` on the first error.
+def validate_aircraft(section, *, T=None, T_key="T", key=PREFIX):
+    """Check a ``kind: aircraft`` plant section; raise :class:`ConfigError` on the first error.
 
     Parameters
     ----------
     section : Mapping
-        The ``plant`` config section (a dict or a ``DictConfig``).
+        The plant config section (a dict or a ``DictConfig``).
     T : float, optional
-        Sampling period [s], when known: checks ``T > 0`` and ``plant.dt_sub <= T``.
+        Sampling period [s], when known: checks ``T > 0`` and ``dt_sub <= T``.
     T_key : str
         Config key of ``T``, for the message.
+    key : str
+        Config key of the section, the prefix of the keys in messages: ``"plant"`` for the model,
+        ``"truth"`` for the true plant's section.
+
+    Returns
+    -------
+    dict
+        The section as a plain nested dict (values unchanged), for the constructors to trust.
     """
-    cfg = to_dict(section)
-    for key in cfg:
-        if str(key).startswith("_"):
+    cfg = to_dict(section, key)
+    for name in cfg:
+        if str(name).startswith("_"):
             continue
-        if key not in _SUBSECTIONS and ("", key) not in _SCHEMA:
-            raise ConfigError(_key("", key), cfg[key], "unknown key")
+        if name not in _SUBSECTIONS and ("", name) not in _SCHEMA:
+            raise ConfigError(_key(key, "", name), cfg[name], "unknown key")
     for sub in _SUBSECTIONS:
         container = cfg.get(sub)
         if not isinstance(container, Mapping):
-            raise ConfigError(_key(sub, ""), container, "must be a mapping")
-        for key in container:
-            if (sub, key) not in _SCHEMA:
-                raise ConfigError(_key(sub, key), container[key], "unknown key")
+            raise ConfigError(_key(key, sub, ""), container, "must be a mapping")
+        for name in container:
+            if (sub, name) not in _SCHEMA:
+                raise ConfigError(_key(key, sub, name), container[name], "unknown key")
     for (sub, name), rule in _SCHEMA.items():
-        _check(_key(sub, name), _get(cfg, sub, name), rule)
+        _check(_key(key, sub, name), _get(cfg, key, sub, name), rule)
 
     jx, jz, jxz = (float(cfg["inertia"][k]) for k in ("Jx", "Jz", "Jxz"))
     if not jx * jz - jxz * jxz > 0:
         raise ConfigError(
-            _key("inertia", "Jxz"),
+            _key(key, "inertia", "Jxz"),
             cfg["inertia"]["Jxz"],
             "the inertia matrix [[Jx, 0, -Jxz], [0, Jy, 0], [-Jxz, 0, Jz]] must be positive "
             f"definite: need Jxz^2 < Jx*Jz = {jx * jz:g}",
         )
     if float(cfg["mass_min"]) > float(cfg["mass"]):
-        raise ConfigError(_key("", "mass_min"), cfg["mass_min"], "must be <= plant.mass")
+        raise ConfigError(_key(key, "", "mass_min"), cfg["mass_min"], f"must be <= {key}.mass")
     thrust = cfg["thrust"]
     if not float(thrust["throttle_min"]) < float(thrust["throttle_max"]):
         raise ConfigError(
-            _key("thrust", "throttle_max"), thrust["throttle_max"], "must be > throttle_min"
+            _key(key, "thrust", "throttle_max"), thrust["throttle_max"], "must be > throttle_min"
         )
     ref = thrust["throttle_ref"]
     if ref is not None and not thrust["throttle_min"] <= ref <= thrust["throttle_max"]:
         raise ConfigError(
-            _key("thrust", "throttle_ref"), ref, "must be in [throttle_min, throttle_max]"
+            _key(key, "thrust", "throttle_ref"), ref, "must be in [throttle_min, throttle_max]"
         )
     if T is not None:
-        check_sample_time(T, float(cfg["dt_sub"]), T_key=T_key)
+        check_sample_time(T, float(cfg["dt_sub"]), T_key=T_key, key=key)
+    return cfg
 
 
-def check_sample_time(T, dt_sub, *, T_key="T"):
-    """``T > 0`` and ``dt_sub <= T``, else :class:`ConfigError` naming the key."""
-    if not _is_number(T) or not math.isfinite(float(T)) or not float(T) > 0:
-        raise ConfigError(T_key, T, "sampling period must be a finite number > 0 s")
+def check_sample_time(T, dt_sub, *, T_key="T", key=PREFIX):
+    """``T > 0`` and ``dt_sub <= T``, else :class:`ConfigError` naming ``T_key`` or
+    ``{key}.dt_sub``."""
+    rule = "sampling period must be a finite number > 0 s"
+    if not as_finite(T_key, T, rule) > 0:
+        raise ConfigError(T_key, T, rule)
     if dt_sub > float(T) * (1.0 + 1e-12):
-        raise ConfigError(_key("", "dt_sub"), dt_sub, f"substep must be <= the sample time {T} s")
+        raise ConfigError(
+            _key(key, "", "dt_sub"), dt_sub, f"substep must be <= the sample time {T} s"
+        )
 
 
 def pack(section, throttle_ref=None):

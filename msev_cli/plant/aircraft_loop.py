@@ -57,7 +57,7 @@ def validate(cfg: Mapping) -> dict:
     T = cfg["T"]
     out = {"plant": validate_plant(cfg["plant"], T=T)}
     truth = truth_section(cfg.get("truth"), out["plant"])
-    out["truth"] = None if truth is None else validate_plant(truth, T=T)
+    out["truth"] = None if truth is None else validate_aircraft(truth, T=T, key="truth")
     out["trajectory"] = validate_trajectory(as_mapping("trajectory", cfg.get("trajectory")))
     out["nominal"] = validate_nominal(as_mapping("nominal", cfg.get("nominal")))
     out["disturbance"] = disturbances.validate(as_mapping("disturbance", cfg.get("disturbance")))
