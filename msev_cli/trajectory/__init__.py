@@ -27,12 +27,33 @@ The configuration section (``conf/trajectory/*.yaml``)::
     airspeed: 25.0          # trim airspeed (m/s) of the initial state
     altitude0: 100.0        # altitude (m) of the initial state; the aircraft starts at X = first X
     samples: 1200           # default number of samples K for this trajectory
+
+The package's modules: :mod:`~msev_cli.trajectory.settings` (the configuration section and its
+rules, without numba or SciPy) and :mod:`~msev_cli.trajectory.path` (the :class:`Trajectory`:
+the interpolant, its compiled evaluation for eq. (31), the initial state). The names below are
+loaded when first used, so that ``from msev_cli.trajectory import validate`` loads neither numba
+nor SciPy.
+
+``Trajectory.from_config`` trusts its section: validate it first (the run schema does, once), or
+use :func:`load`, which validates::
+
+    from msev_cli import trajectory
+    traj = trajectory.load("paper")                                # conf/trajectory/paper.yaml
+    traj = trajectory.load("short", along="time")                  # with a key replaced
+    traj = trajectory.Trajectory.from_config(trajectory.validate(section))
 """
+
 from importlib import import_module
 
-__all__ = ["ALONG", "Trajectory", "validate"]
+__all__ = ["ALONG", "Trajectory", "load", "load_config", "validate"]
 
-_HOMES = {"ALONG": "settings", "validate": "settings", "Trajectory": "path"}
+_HOMES = {
+    "ALONG": "settings",
+    "load_config": "settings",
+    "validate": "settings",
+    "Trajectory": "path",
+    "load": "path",
+}
 
 
 def __getattr__(name):

@@ -1,21 +1,24 @@
 """Z_nom along the waypoints: the PCHIP interpolant, its compiled evaluation, the initial state.
 
-See :mod:`msev_cli.trajectory` for the model.
+See :mod:`msev_cli.trajectory` for the model. :func:`z_nom_eval` is the compiled Z_nom that the
+objective of eq. (31) (:mod:`msev_cli.nominal.kernels`) calls; :class:`Trajectory` holds the
+waypoints, builds the interpolant's table for it and evaluates Z_nom from Python.
 """
-
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 
 import numba
 import numpy as np
 
 from ..cache import drop_stale_kernels
-from .settings import validate
+from .settings import load_config, validate
 
-__all__ = ["ALONG_TIME", "ALONG_X", "Trajectory", "z_nom_eval"]
+__all__ = ["ALONG_TIME", "ALONG_X", "Trajectory", "load", "pchip_slopes", "z_nom_eval"]
 
+#: ``Trajectory.mode`` for the compiled evaluation: Z_nom at the aircraft's X, or at the time t.
 ALONG_X = 0
 ALONG_TIME = 1
 
@@ -81,7 +84,7 @@ def hermite_eval(xb, yb, mb, s):
 
 @numba.njit(cache=True)
 def z_nom_eval(table, mode, x, t):
-    """Compiled Z_nom for the objective of eq. (31).
+    """Compiled Z_nom for the objective of eq. (31), ``Z_nom(X)`` or ``Z_nom(t)``.
 
     Parameters
     ----------
@@ -93,6 +96,11 @@ def z_nom_eval(table, mode, x, t):
         The aircraft's X (m).
     t : float
         Time (s) since the start of the trajectory.
+
+    Returns
+    -------
+    float
+        Z_nom (m, down).
     """
     if mode == ALONG_X:
         s = x
@@ -105,7 +113,8 @@ def z_nom_eval(table, mode, x, t):
 class Trajectory:
     """A nominal trajectory: waypoints ``(X, h)`` with a smooth, level-ended interpolant.
 
-    Build it with :meth:`from_config`. ``Z_nom`` is down-positive (NED): ``Z_nom = -h``.
+    Build it with :meth:`from_config` from a validated section, or with :func:`load`.
+    ``Z_nom`` is down-positive (NED): ``Z_nom = -h``.
 
     Attributes
     ----------
@@ -136,8 +145,16 @@ class Trajectory:
 
     @classmethod
     def from_config(cls, section):
-        """Build a trajectory from a ``trajectory`` section (validated here)."""
-        cfg = validate(section)
+        """Build a trajectory from a validated ``trajectory`` section, which is trusted, not
+        checked again.
+
+        Parameters
+        ----------
+        section : Mapping
+            As :func:`msev_cli.trajectory.validate` returns it (the run schema validates it
+            once); a copy becomes :attr:`config`.
+        """
+        cfg = copy.deepcopy(dict(section))
         pts = np.asarray(cfg["waypoints"], dtype=float)
         return cls(
             name=cfg["name"],
@@ -175,12 +192,6 @@ class Trajectory:
         slopes = pchip_slopes(knots, z)
         return np.ascontiguousarray(np.vstack([knots, z, slopes]), dtype=np.float64)
 
-    def z_path(self, x):
-        """Z (m, down) of the path at north position(s) ``x`` (m), whatever ``along`` is."""
-        z = -self.altitude_points
-        slopes = pchip_slopes(self.x_points, z)
-        return _eval_many(self.x_points, z, slopes, x)
-
     def z_nom(self, x_or_t):
         """Nominal Z (m, down), vectorised.
 
@@ -198,14 +209,28 @@ class Trajectory:
         return _eval_many(tab[0], tab[1], tab[2], x_or_t)
 
     def z_nom_state(self, x, t):
-        """``Z_nom`` for states ``x`` (..., 12) at times ``t`` (...), whatever ``along`` is."""
+        """``Z_nom`` for states ``x`` (..., 12) at times ``t`` (...), whatever ``along`` is: the
+        Z_nom((k+N)T) of eq. (31) at the state reached at (k+N)T.
+
+        Parameters
+        ----------
+        x : array_like, shape (..., 12)
+            Aircraft states (eq. 29 order); only X is read, and only with ``along == "x"``.
+        t : float or array_like, shape (...)
+            Their times (s); only read with ``along == "time"``.
+
+        Returns
+        -------
+        float or ndarray, shape (...)
+        """
         from ..plant import state as st  # the aircraft's state indices
 
         x = np.asarray(x, dtype=float)
         return self.z_nom(x[..., st.X] if self.along == "x" else np.asarray(t, dtype=float))
 
-    def initial_state(self, aircraft):
-        """Trimmed level flight at ``airspeed`` and ``altitude0``, placed at the first waypoint.
+    def initial_trim(self, aircraft):
+        """The initial state: trimmed level flight at ``airspeed`` and ``altitude0``, placed at
+        the first waypoint, and the trim it came from.
 
         Parameters
         ----------
@@ -214,14 +239,11 @@ class Trajectory:
 
         Returns
         -------
-        ndarray, shape (12,)
+        x0 : ndarray, shape (12,)
             x = [u, v, w, p, q, r, φ, ψ, θ, X, Y, Z] with X = X0, Y = 0, Z = -altitude0.
+        trim : TrimResult
+            Its ``.u`` holds the trim elevator, the nominal search's first starting point.
         """
-        return self.initial_trim(aircraft)[0]
-
-    def initial_trim(self, aircraft):
-        """``(x0, trim)``: the initial state of :meth:`initial_state` and the trim it came from
-        (its ``.u`` holds the trim elevator, the nominal search's first starting point)."""
         from ..plant import state as st
 
         trim = aircraft.trim(self.airspeed, self.altitude0, gamma=0.0)
@@ -231,10 +253,16 @@ class Trajectory:
         x[st.Z] = -self.altitude0
         return x, trim
 
-    def max_slope(self):
-        """Steepest |dh/dX| of the path (dimensionless), a quick flyability check."""
-        xs = np.linspace(self.x_points[0], self.x_points[-1], 20001)
-        return float(np.max(np.abs(np.gradient(self.z_path(xs), xs))))
+
+def load(name="paper", **overrides):
+    """The trajectory of ``conf/trajectory/{name}.yaml`` with top-level keys replaced by
+    ``overrides``, validated: the entry point for plain arguments (a notebook, a test).
+
+    Examples
+    --------
+    >>> traj = load("short", along="time")
+    """
+    return Trajectory.from_config(validate(load_config(name, **overrides)))
 
 
 @numba.njit(cache=True)

@@ -7,7 +7,7 @@ from collections.abc import Mapping
 from ..errors import ConfigError
 from ..validators import as_finite, as_int
 
-__all__ = ["ALONG", "validate"]
+__all__ = ["ALONG", "load_config", "validate"]
 
 #: The two ways of evaluating Z_nom: at the aircraft's X, or at the time t.
 ALONG = ("x", "time")
@@ -70,8 +70,7 @@ def validate(section):
     if airspeed <= 0.0:
         raise ConfigError("trajectory.airspeed", section["airspeed"], "must be > 0 (m/s)")
     altitude0 = as_finite("trajectory.altitude0", section["altitude0"])
-    samples = section["samples"]
-    samples = as_int("trajectory.samples", samples, 1)
+    samples = as_int("trajectory.samples", section["samples"], 1)
     return {
         "name": name,
         "kind": "waypoints",
@@ -81,3 +80,23 @@ def validate(section):
         "altitude0": altitude0,
         "samples": int(samples),
     }
+
+
+def load_config(name="paper", **overrides):
+    """The section of ``conf/trajectory/{name}.yaml`` with top-level keys replaced by
+    ``overrides``, as a plain dict, not validated (:func:`validate` checks it).
+
+    Examples
+    --------
+    >>> section = load_config("short", along="time")
+    """
+    from importlib import resources
+
+    import yaml
+
+    root = resources.files("msev_cli.conf") / "trajectory"
+    path = root / f"{name}.yaml" if isinstance(name, str) else None
+    if path is None or not path.is_file():
+        names = sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".yaml"))
+        raise ConfigError("trajectory", name, f"no such trajectory config; available: {names}")
+    return {**yaml.safe_load(path.read_text(encoding="utf-8")), **overrides}
