@@ -15,17 +15,14 @@ import yaml
 from scipy import optimize
 
 from msev_cli import nominal as nm
+from msev_cli import trajectory
 from msev_cli.errors import ConfigError, SimulationFailure
+from msev_cli.nominal import kernels, search, store
 from msev_cli.plant import integrate, load
 from msev_cli.plant import state as st
-from msev_cli.trajectory import Trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
 T = 0.5
-
-
-def trajectory_section(name):
-    return yaml.safe_load((ROOT / "conf" / "trajectory" / f"{name}.yaml").read_text())
 
 
 def default_nominal_section():
@@ -33,23 +30,18 @@ def default_nominal_section():
 
 
 @pytest.fixture(scope="module")
-def aircraft():
-    return load("aerosonde")
-
-
-@pytest.fixture(scope="module")
 def short():
-    return Trajectory.from_config(trajectory_section("short"))
+    return trajectory.load("short")
 
 
 @pytest.fixture(scope="module")
 def paper():
-    return Trajectory.from_config(trajectory_section("paper"))
+    return trajectory.load("paper")
 
 
 @pytest.fixture(scope="module")
-def short_run(aircraft, short):
-    return nm.compute_nominal(aircraft, short, T, short.samples, 4)
+def short_run(aerosonde, short):
+    return nm.compute_nominal(aerosonde, short, T, short.samples, 4)
 
 
 # -- configuration ----------------------------------------------------------------------------------
@@ -62,16 +54,16 @@ def test_default_yaml_is_the_code_default():
 
 
 @pytest.mark.parametrize("horizon", [0, -3, 2.5, "4", True])
-def test_horizon_below_one_or_not_integer_is_refused(aircraft, short, horizon):
+def test_horizon_below_one_or_not_integer_is_refused(aerosonde, short, horizon):
     with pytest.raises(ConfigError) as err:
-        nm.compute_nominal(aircraft, short, T, 10, horizon)
+        nm.compute_nominal(aerosonde, short, T, 10, horizon)
     assert err.value.key == "horizon"
     assert "integer >= 1" in err.value.rule
 
 
-def test_inverted_bounds_are_refused(aircraft, short):
+def test_inverted_bounds_are_refused(aerosonde, short):
     with pytest.raises(ConfigError) as err:
-        nm.compute_nominal(aircraft, short, T, 10, 4, bounds=(0.2, -0.2))
+        nm.compute_nominal(aerosonde, short, T, 10, 4, bounds=(0.2, -0.2))
     assert err.value.key == "nominal.bounds"
     assert err.value.rule == "lower bound must be below upper bound"
     assert str(err.value) == (
@@ -101,12 +93,12 @@ def test_nominal_section_validation(over, key):
     assert err.value.key == key
 
 
-def test_bad_T_and_samples(aircraft, short):
+def test_bad_T_and_samples(aerosonde, short):
     with pytest.raises(ConfigError) as err:
-        nm.compute_nominal(aircraft, short, 0.0, 10, 4)
+        nm.compute_nominal(aerosonde, short, 0.0, 10, 4)
     assert err.value.key == "T"
     with pytest.raises(ConfigError) as err:
-        nm.compute_nominal(aircraft, short, T, 0, 4)
+        nm.compute_nominal(aerosonde, short, T, 0, 4)
     assert err.value.key == "samples"
 
 
@@ -129,11 +121,11 @@ def test_result_arrays_and_attributes(short_run, short):
     assert attrs["horizon"] == 4 and attrs["method"] == "bounded"
 
 
-def test_nominal_state_follows_the_plant(short_run, aircraft):
+def test_nominal_state_follows_the_plant(short_run, aerosonde):
     r = short_run
-    n_sub = aircraft.n_substeps(T)
+    n_sub = aerosonde.n_substeps(T)
     for k in (0, 37, len(r.u) - 1):
-        x1 = integrate.step(k * T, r.x[k], r.u[k], aircraft.params, np.zeros(3), T, n_sub)
+        x1 = integrate.step(k * T, r.x[k], r.u[k], aerosonde.params, np.zeros(3), T, n_sub)
         assert np.array_equal(x1, r.x[k + 1])
 
 
@@ -143,39 +135,61 @@ def test_starts_trimmed_at_the_first_waypoint(short_run, short):
     assert short_run.deflection[0] == 0.0
 
 
-def _cost(aircraft, traj, x, k, horizon, de, n_sub=20):
-    return nm.deflection_cost(
-        float(de), x, horizon, T, n_sub, k * T, aircraft.params, traj.table(), traj.mode
-    )
+@pytest.fixture(scope="module")
+def predictor(aerosonde):
+    """The same airframe with the prediction's substeps: dt_sub = T / nominal.n_sub (default 20),
+    so that its public ``step`` integrates a sample exactly as the prediction of eq. (31) does."""
+    n_pred = nm.DEFAULTS["n_sub"]
+    plant = load("aerosonde", dt_sub=T / n_pred)
+    assert plant.n_substeps(T) == n_pred and np.array_equal(plant.params, aerosonde.params)
+    return plant
+
+
+def eq31_cost(plant, traj, k, x, horizon, de):
+    """Eq. (31), computed here, not by msev_cli.nominal: from x(kT), hold δE = ``de`` and
+    δA = δR = 0 over the samples k … k+N−1 with the public ``Aircraft.step``, and take
+    [Z((k+N)T) − Z_nom((k+N)T)]² with the trajectory's own Z_nom. Leaving the domain costs inf."""
+    u = np.zeros(3)
+    u[st.DE] = de
+    try:
+        for j in range(horizon):
+            x = plant.step(k * T + j * T, x, u, T=T)
+    except SimulationFailure:
+        return np.inf
+    return float((x[st.Z] - traj.z_nom_state(x, (k + horizon) * T)) ** 2)
 
 
 @pytest.mark.parametrize("method", ["bounded", "secant", "nelder-mead"])
-def test_the_chosen_elevator_minimises_eq31_on_a_grid(aircraft, short, method):
+def test_the_chosen_elevator_minimises_eq31_on_a_grid(aerosonde, predictor, short, method):
     K, N = 120, 4
-    r = nm.compute_nominal(aircraft, short, T, K, N, method=method)
+    r = nm.compute_nominal(aerosonde, short, T, K, N, method=method)
     grid = np.linspace(-0.25, 0.25, 501)
     for k in (0, 25, 60, 110):
         x = r.x[k]
         de = r.delta_e[k]
-        f_star = _cost(aircraft, short, x, k, N, de)
-        coarse = np.array([_cost(aircraft, short, x, k, N, g) for g in grid])
+
+        def cost(g, x=x, k=k):
+            return eq31_cost(predictor, short, k, x, N, g)
+
+        f_star = cost(de)
+        coarse = np.array([cost(g) for g in grid])
         assert f_star <= coarse.min() + 1e-12
         assert abs(de - grid[np.argmin(coarse)]) <= grid[1] - grid[0]
         fine = de + np.linspace(-2e-4, 2e-4, 201)  # step 2e-6 rad
-        f_fine = np.array([_cost(aircraft, short, x, k, N, g) for g in fine])
+        f_fine = np.array([cost(g) for g in fine])
         best = fine[np.argmin(f_fine)]
         assert abs(de - best) <= 1e-5 + 2e-6  # xatol, plus the fine grid's step
         # no worse than the cost one tolerance away from the grid's best
         assert f_star <= f_fine[np.abs(fine - best) <= 1e-5].max()
 
 
-def test_bounded_search_matches_scipy_fminbound(aircraft, short, short_run):
+def test_bounded_search_matches_scipy_fminbound(aerosonde, short, short_run):
     x, k = short_run.x[50], 50
-    args = (x, 4, T, 20, k * T, aircraft.params, short.table(), short.mode)
-    ours = nm.fminbound(-0.2, 0.05, 1e-5, 500, *args)
+    args = (k * T, x, aerosonde.params, T, 20, 4, short.table(), short.mode)
+    ours = search.fminbound(-0.2, 0.05, 1e-5, 500, *args)
 
     def f(de):
-        return nm.deflection_cost(de, *args)
+        return kernels.deflection_cost(de, *args)
 
     ref = optimize.minimize_scalar(
         f, bounds=(-0.2, 0.05), method="bounded", options={"xatol": 1e-5}
@@ -184,9 +198,9 @@ def test_bounded_search_matches_scipy_fminbound(aircraft, short, short_run):
     assert ours[2] == ref.nfev
 
 
-def test_methods_agree(aircraft, short, short_run):
-    nelder = nm.compute_nominal(aircraft, short, T, 60, 4, method="nelder-mead")
-    secant = nm.compute_nominal(aircraft, short, T, 60, 4, method="secant")
+def test_methods_agree(aerosonde, short, short_run):
+    nelder = nm.compute_nominal(aerosonde, short, T, 60, 4, method="nelder-mead")
+    secant = nm.compute_nominal(aerosonde, short, T, 60, 4, method="secant")
     assert (nelder.method, secant.method) == ("nelder-mead", "secant")
     for r in (nelder, secant):
         assert np.max(np.abs(r.delta_e - short_run.delta_e[:60])) < 5e-5
@@ -202,17 +216,17 @@ def test_secant_falls_back_to_brent_where_the_domain_limits(short):
     assert np.max(np.abs(sec.delta_e - ref.delta_e)) < 5e-5
 
 
-def test_warm_start_window_does_not_trap_the_search(aircraft, short):
-    narrow = nm.compute_nominal(aircraft, short, T, 60, 4, nominal_section={"window": 1e-4})
-    wide = nm.compute_nominal(aircraft, short, T, 60, 4, nominal_section={"window": 0.5})
+def test_warm_start_window_does_not_trap_the_search(aerosonde, short):
+    narrow = nm.compute_nominal(aerosonde, short, T, 60, 4, nominal_section={"window": 1e-4})
+    wide = nm.compute_nominal(aerosonde, short, T, 60, 4, nominal_section={"window": 0.5})
     assert np.max(np.abs(narrow.delta_e - wide.delta_e)) < 5e-5
 
 
-def test_prediction_substeps_are_accurate(aircraft, short_run, short):
+def test_prediction_substeps_are_accurate(aerosonde, short_run, short):
     x = short_run.x[40]
     for de in (-0.25, -0.12, 0.1):
-        fine = nm.predict(x, de, 4, T, 200, 20.0, aircraft.params)
-        used = nm.predict(x, de, 4, T, 20, 20.0, aircraft.params)
+        fine = kernels.predict(20.0, x, de, aerosonde.params, T, 200, 4)
+        used = kernels.predict(20.0, x, de, aerosonde.params, T, 20, 4)
         assert abs(fine[st.Z] - used[st.Z]) < 1e-5  # m, against dZ/d(δE) of about 50 m/rad
 
 
@@ -223,10 +237,10 @@ N4_RMS_LIMIT = 0.02  # m
 
 
 @pytest.mark.slow
-def test_the_paper_observations_on_the_default_trajectory(aircraft, paper):
+def test_the_paper_observations_on_the_default_trajectory(aerosonde, paper):
     """§5 of the issue, Fig. 4-8: one test, so that the three runs are computed once per session
     (pytest-xdist spreads tests over workers and a module fixture would run on each)."""
-    runs = {n: nm.compute_nominal(aircraft, paper, T, paper.samples, n) for n in (2, 4, 20)}
+    runs = {n: nm.compute_nominal(aerosonde, paper, T, paper.samples, n) for n in (2, 4, 20)}
     s = {n: r.summary() for n, r in runs.items()}
     # the default trajectory is flyable for every horizon
     for n, r in runs.items():
@@ -249,30 +263,28 @@ def test_the_paper_observations_on_the_default_trajectory(aircraft, paper):
 
 
 def steep(**over):
-    cfg = trajectory_section("short")
-    cfg["waypoints"] = [[0.0, 100.0], [100.0, 100.0], [300.0, 250.0], [2400.0, 250.0]]
-    cfg.update(over)
-    return Trajectory.from_config(cfg)
+    waypoints = [[0.0, 100.0], [100.0, 100.0], [300.0, 250.0], [2400.0, 250.0]]
+    return trajectory.load("short", **{"waypoints": waypoints, **over})
 
 
 @pytest.mark.parametrize("method", ["bounded", "secant"])
-def test_optimum_on_a_bound_for_long_is_a_warning(aircraft, method):
+def test_optimum_on_a_bound_for_long_is_a_warning(aerosonde, method):
     with pytest.warns(RuntimeWarning, match="lower elevator bound"):
-        r = nm.compute_nominal(aircraft, steep(), T, 80, 4, method=method)
+        r = nm.compute_nominal(aerosonde, steep(), T, 80, 4, method=method)
     assert r.status == "infeasible"
     assert len(r.warnings) == 1 and "consecutive samples" in r.warnings[0]
     assert r.at_bound().sum() >= 20
 
 
-def test_optimum_on_a_bound_can_be_an_error(aircraft):
+def test_optimum_on_a_bound_can_be_an_error(aerosonde):
     with pytest.raises(SimulationFailure, match="lower elevator bound"):
-        nm.compute_nominal(aircraft, steep(), T, 80, 4, nominal_section={"on_infeasible": "error"})
+        nm.compute_nominal(aerosonde, steep(), T, 80, 4, nominal_section={"on_infeasible": "error"})
 
 
-def test_a_short_run_on_a_bound_is_tolerated(aircraft):
+def test_a_short_run_on_a_bound_is_tolerated(aerosonde):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        r = nm.compute_nominal(aircraft, steep(), T, 80, 4, nominal_section={"infeasible_run": 60})
+        r = nm.compute_nominal(aerosonde, steep(), T, 80, 4, nominal_section={"infeasible_run": 60})
     assert r.status == "ok" and r.at_bound().sum() > 0
 
 
@@ -312,27 +324,27 @@ def test_leaving_the_domain_stops_with_a_failure():
 
 
 def _run(ac, traj, tmp_path, T_=T, K=8, N=2, section=None):
-    return nm.load_or_compute_nominal(ac, traj, T_, K, N, section, tmp_path)
+    return nm.load_or_compute_nominal(ac, traj, T_, K, N, nm.validate(section), tmp_path)
 
 
-def test_cache_roundtrip(aircraft, short, tmp_path):
-    r1, hit1 = _run(aircraft, short, tmp_path)
-    r2, hit2 = _run(aircraft, short, tmp_path)
+def test_cache_roundtrip(aerosonde, short, tmp_path):
+    r1, hit1 = _run(aerosonde, short, tmp_path)
+    r2, hit2 = _run(aerosonde, short, tmp_path)
     assert (hit1, hit2) == (False, True)
     for name in ("x", "u", "z_desired", "deflection", "evaluations", "domain_limited"):
         assert np.array_equal(getattr(r1, name), getattr(r2, name), equal_nan=True)
     assert (r2.horizon, r2.method, r2.status) == (2, "bounded", "ok")
     assert sorted(p.name for p in tmp_path.iterdir()) == [
-        f"nominal-{nm.cache_key(aircraft, short, T, 8, 2, None)}.npz"
+        f"nominal-{nm.cache_key(aerosonde, short, T, 8, 2, nm.validate(None))}.npz"
     ]
 
 
-def _variants(aircraft, short):
-    other_traj = trajectory_section("short")
-    other_traj["waypoints"][2][1] += 1.0
+def _variants(aerosonde, short):
+    other_waypoints = trajectory.load_config("short")["waypoints"]
+    other_waypoints[2][1] += 1.0
     return {
         "plant": dict(ac=load("aerosonde", mass=11.5)),
-        "trajectory": dict(traj=Trajectory.from_config(other_traj)),
+        "trajectory": dict(traj=trajectory.load("short", waypoints=other_waypoints)),
         "T": dict(T_=0.4),
         "horizon": dict(N=3),
         "samples": dict(K=9),
@@ -359,11 +371,11 @@ def _variants(aircraft, short):
         "window",
     ],
 )
-def test_changing_any_part_of_the_key_misses(aircraft, short, tmp_path, part):
-    _, hit = _run(aircraft, short, tmp_path)
+def test_changing_any_part_of_the_key_misses(aerosonde, short, tmp_path, part):
+    _, hit = _run(aerosonde, short, tmp_path)
     assert not hit
-    over = _variants(aircraft, short)[part]
-    ac = over.pop("ac", aircraft)
+    over = _variants(aerosonde, short)[part]
+    ac = over.pop("ac", aerosonde)
     traj = over.pop("traj", short)
     r, hit = _run(ac, traj, tmp_path, **over)
     assert not hit, part
@@ -372,45 +384,49 @@ def test_changing_any_part_of_the_key_misses(aircraft, short, tmp_path, part):
     assert len(list(tmp_path.glob("nominal-*.npz"))) == 2
 
 
-def test_reporting_settings_are_not_in_the_key(aircraft, short, tmp_path):
-    _run(aircraft, short, tmp_path)
-    _, hit = _run(aircraft, short, tmp_path, section={"infeasible_run": 3, "on_infeasible": "warn"})
+def test_reporting_settings_are_not_in_the_key(aerosonde, short, tmp_path):
+    _run(aerosonde, short, tmp_path)
+    _, hit = _run(
+        aerosonde, short, tmp_path, section={"infeasible_run": 3, "on_infeasible": "warn"}
+    )
     assert hit
 
 
-def test_the_cache_format_and_the_code_are_in_the_key(aircraft, short, monkeypatch):
-    key = nm.cache_key(aircraft, short, T, 8, 2, None)
-    assert key == nm.cache_key(aircraft, short, T, 8, 2, {"method": "bounded"})
-    monkeypatch.setattr(nm, "CACHE_FORMAT", nm.CACHE_FORMAT + 1)
-    assert nm.cache_key(aircraft, short, T, 8, 2, None) != key
+def test_the_cache_format_and_the_code_are_in_the_key(aerosonde, short, monkeypatch):
+    defaults = nm.validate(None)
+    key = nm.cache_key(aerosonde, short, T, 8, 2, defaults)
+    assert key == nm.cache_key(aerosonde, short, T, 8, 2, nm.validate({"method": "bounded"}))
+    monkeypatch.setattr(store, "CACHE_FORMAT", store.CACHE_FORMAT + 1)
+    assert nm.cache_key(aerosonde, short, T, 8, 2, defaults) != key
     monkeypatch.undo()
-    monkeypatch.setattr(nm, "code_fingerprint", lambda: "0" * 64)
-    assert nm.cache_key(aircraft, short, T, 8, 2, None) != key
+    monkeypatch.setattr(store, "code_fingerprint", lambda: "0" * 64)
+    assert nm.cache_key(aerosonde, short, T, 8, 2, defaults) != key
 
 
-def test_feasibility_is_rechecked_on_a_hit(aircraft, tmp_path):
+def test_feasibility_is_rechecked_on_a_hit(aerosonde, tmp_path):
     traj = steep()
     with pytest.warns(RuntimeWarning):
-        r1, _ = nm.load_or_compute_nominal(aircraft, traj, T, 60, 4, None, tmp_path)
+        r1, _ = nm.load_or_compute_nominal(aerosonde, traj, T, 60, 4, nm.validate(None), tmp_path)
     with pytest.warns(RuntimeWarning, match="lower elevator bound"):
-        r2, hit = nm.load_or_compute_nominal(aircraft, traj, T, 60, 4, None, tmp_path)
+        r2, hit = nm.load_or_compute_nominal(aerosonde, traj, T, 60, 4, nm.validate(None), tmp_path)
     assert hit and r2.status == "infeasible" and r2.warnings == r1.warnings
     with pytest.raises(SimulationFailure):
-        nm.load_or_compute_nominal(aircraft, traj, T, 60, 4, {"on_infeasible": "error"}, tmp_path)
+        strict = nm.validate({"on_infeasible": "error"})
+        nm.load_or_compute_nominal(aerosonde, traj, T, 60, 4, strict, tmp_path)
 
 
-def test_a_corrupt_cache_file_is_recomputed(aircraft, short, tmp_path):
-    r1, _ = _run(aircraft, short, tmp_path)
+def test_a_corrupt_cache_file_is_recomputed(aerosonde, short, tmp_path):
+    r1, _ = _run(aerosonde, short, tmp_path)
     (path,) = tmp_path.glob("nominal-*.npz")
     path.write_bytes(b"not a zip file")
-    r2, hit = _run(aircraft, short, tmp_path)
+    r2, hit = _run(aerosonde, short, tmp_path)
     assert not hit
     assert np.array_equal(r1.x, r2.x)
-    _, hit = _run(aircraft, short, tmp_path)
+    _, hit = _run(aerosonde, short, tmp_path)
     assert hit
 
 
-def test_a_failed_write_leaves_nothing_behind(aircraft, short, tmp_path, monkeypatch):
+def test_a_failed_write_leaves_nothing_behind(aerosonde, short, tmp_path, monkeypatch):
     def boom(src, dst):
         raise OSError("disk full")
 
@@ -418,30 +434,30 @@ def test_a_failed_write_leaves_nothing_behind(aircraft, short, tmp_path, monkeyp
 
     monkeypatch.setattr(msev_cli.cache.os, "replace", boom)  # the cache's atomic writer
     with pytest.raises(OSError, match="disk full"):
-        _run(aircraft, short, tmp_path)
+        _run(aerosonde, short, tmp_path)
     assert list(tmp_path.iterdir()) == []
 
 
-def test_cache_dir_is_created_and_none_disables_it(aircraft, short, tmp_path):
+def test_cache_dir_is_created_and_none_disables_it(aerosonde, short, tmp_path):
     target = tmp_path / "a" / "b"
-    _, hit = _run(aircraft, short, target)
+    _, hit = _run(aerosonde, short, target)
     assert not hit and len(list(target.glob("*.npz"))) == 1
-    r, hit = nm.load_or_compute_nominal(aircraft, short, T, 8, 2, None, None)
+    r, hit = nm.load_or_compute_nominal(aerosonde, short, T, 8, 2, nm.validate(None), None)
     assert not hit and r.x.shape == (9, 12)
 
 
-def test_parallel_jobs_writing_the_same_key_are_safe(aircraft, short, tmp_path):
+def test_parallel_jobs_writing_the_same_key_are_safe(aerosonde, short, tmp_path):
     script = textwrap.dedent(
-        f"""
+        """
         import json, sys
-        from msev_cli import nominal
+        from msev_cli import nominal, trajectory
         from msev_cli.plant import load
-        from msev_cli.trajectory import Trajectory
-        import yaml
-        traj = Trajectory.from_config(yaml.safe_load(open({str(ROOT / "conf/trajectory/short.yaml")!r})))
+        traj = trajectory.load("short")
         ac = load("aerosonde")
         for _ in range(2):
-            r, hit = nominal.load_or_compute_nominal(ac, traj, 0.5, 20, 2, None, sys.argv[1])
+            r, hit = nominal.load_or_compute_nominal(
+                ac, traj, 0.5, 20, 2, nominal.validate(None), sys.argv[1]
+            )
         print(json.dumps(float(r.x[-1, 11])))
         """
     )
@@ -461,8 +477,8 @@ def test_parallel_jobs_writing_the_same_key_are_safe(aircraft, short, tmp_path):
     z = {json.loads(o[0]) for o in outs}
     assert len(z) == 1
     files = sorted(p.name for p in tmp_path.iterdir())
-    assert files == [f"nominal-{nm.cache_key(aircraft, short, T, 20, 2, None)}.npz"]
-    r, hit = nm.load_or_compute_nominal(aircraft, short, T, 20, 2, None, tmp_path)
+    assert files == [f"nominal-{nm.cache_key(aerosonde, short, T, 20, 2, nm.validate(None))}.npz"]
+    r, hit = nm.load_or_compute_nominal(aerosonde, short, T, 20, 2, nm.validate(None), tmp_path)
     assert hit and float(r.x[-1, 11]) in z
 
 
@@ -474,12 +490,50 @@ class _Tty(io.StringIO):
         return True
 
 
-def test_progress_bar_only_on_a_terminal(aircraft, short, monkeypatch, capsys):
-    nm.compute_nominal(aircraft, short, T, 30, 2, progress=True)
+def test_progress_bar_only_on_a_terminal(aerosonde, short, monkeypatch, capsys):
+    nm.compute_nominal(aerosonde, short, T, 30, 2, progress=True)
     assert capsys.readouterr().err == ""  # pytest's stderr is not a terminal
     tty = _Tty()
     monkeypatch.setattr(sys, "stderr", tty)
-    nm.compute_nominal(aircraft, short, T, 30, 2, progress=False)
+    nm.compute_nominal(aerosonde, short, T, 30, 2, progress=False)
     assert tty.getvalue() == ""
-    nm.compute_nominal(aircraft, short, T, 30, 2, progress=True)
+    nm.compute_nominal(aerosonde, short, T, 30, 2, progress=True)
     assert "nominal N=2" in tty.getvalue()
+
+
+# -- validation once ---------------------------------------------------------------------------------
+
+
+def test_a_run_validates_the_plant_trajectory_and_nominal_sections_once(monkeypatch):
+    """The run schema validates each section once; the constructors, the nominal search and its
+    cache key trust the result (issue 11, §3)."""
+    from msev_cli.cli import compose_config
+    from msev_cli.nominal import settings
+    from msev_cli.plant import aircraft_config, aircraft_loop
+    from msev_cli.schema import validate as validate_run
+    from msev_cli.trajectory import path
+    from msev_cli.trajectory import settings as trajectory_settings
+
+    calls = []
+
+    def counted(module, name, label):
+        real = getattr(module, name)
+
+        def wrapper(*args, **kwargs):
+            calls.append(label)
+            return real(*args, **kwargs)
+
+        monkeypatch.setattr(module, name, wrapper)
+
+    # every name under which a validator is reachable
+    for module in (settings, search):
+        counted(module, "validate", "nominal")
+    for module in (trajectory_settings, path):
+        counted(module, "validate", "trajectory")
+    for module in (aircraft_config, aircraft_loop):
+        counted(module, "validate_aircraft", "plant")
+    cfg = validate_run(compose_config(["trajectory=short", "samples=12", "cache_dir=null"]))
+    assert sorted(calls) == ["nominal", "plant", "trajectory"]
+    ref = aircraft_loop.prepare(cfg)
+    assert sorted(calls) == ["nominal", "plant", "trajectory"]
+    assert ref["nominal"].x.shape == (13, 12) and ref["trajectory"].config == cfg["trajectory"]

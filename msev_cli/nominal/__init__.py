@@ -11,16 +11,19 @@ again at k+1 from there, warm-started from the solution at k.
 
 Prediction
     The hot loop, "integrate N samples from x with δE held, return the squared deflection", is the
-    compiled :func:`deflection_cost`, which calls the plant's compiled ``integrate.step`` with
+    compiled :func:`~msev_cli.nominal.kernels.deflection_cost`, which calls the plant's compiled
+    :func:`~msev_cli.plant.integrate.step` with
     ``n_sub`` RK4 substeps per period (``nominal.n_sub``, default 20, h = 25 ms at T = 0.5 s;
     ``null`` uses the plant's own). A candidate whose prediction leaves the plant's domain (stall,
-    minimum airspeed, NaN) costs :data:`PENALTY`.
+    minimum airspeed, NaN) costs :data:`~msev_cli.nominal.kernels.PENALTY`.
 Search
     ``method="bounded"`` (default): Brent's bounded minimisation, SciPy's
-    ``minimize_scalar(method="bounded")`` (:func:`fminbound`) on the compiled cost, over a window
+    ``minimize_scalar(method="bounded")`` (:func:`~msev_cli.nominal.search.fminbound`) on the
+    compiled cost, over a window
     of half-width ``window`` around the previous sample's solution; if the optimum lands on an
     edge of the window that is not a bound, again over the full bounds. ``method="secant"``:
-    :func:`secant_search`, a compiled bounded secant iteration on the signed deflection from the
+    :func:`~msev_cli.nominal.kernels.secant_search`, a compiled bounded secant iteration on the
+    signed deflection from the
     previous solution and slope, with ``bounded`` as its fallback. ``method="nelder-mead"`` (the
     paper's choice): :func:`scipy.optimize.minimize` with ``method="Nelder-Mead"`` and bounds, from
     the previous solution with an initial simplex of width ``simplex_step``. Every method ends
@@ -37,10 +40,15 @@ Cache
     :func:`os.replace`), so parallel jobs computing the same key are safe.
 
 The package's modules: :mod:`~msev_cli.nominal.settings` (the configuration section, without
-numba), :mod:`~msev_cli.nominal.kernels` (the compiled prediction), :mod:`~msev_cli.nominal.search`
-(the search), :mod:`~msev_cli.nominal.result` (the result and its feasibility checks) and
+numba), :mod:`~msev_cli.nominal.kernels` (the compiled objective of eq. (31) and the compiled
+secant search), :mod:`~msev_cli.nominal.search` (the search over K samples),
+:mod:`~msev_cli.nominal.result` (the result and its feasibility checks) and
 :mod:`~msev_cli.nominal.store` (the cache). The names below are loaded when first used, so that
 ``from msev_cli.nominal import validate`` loads neither numba nor SciPy.
+
+Validation happens once: the run schema validates the ``nominal`` section and the run-level
+``T``, ``samples`` and ``horizon``, and :func:`load_or_compute_nominal` and :func:`cache_key`
+trust them; :func:`compute_nominal`, the entry point for plain arguments, validates its own.
 
 See ``docs/nominal.md`` for the tolerances and measured behaviour.
 """
@@ -57,14 +65,12 @@ __all__ = [
     "compute_nominal",
     "load_or_compute_nominal",
     "validate",
-    "validate_horizon",
 ]
 
 _HOMES = {
     "DEFAULTS": "settings",
     "METHODS": "settings",
     "validate": "settings",
-    "validate_horizon": "settings",
     "NominalResult": "result",
     "check_feasibility": "result",
     "compute_nominal": "search",

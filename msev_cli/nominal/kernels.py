@@ -1,8 +1,15 @@
-"""The compiled prediction of eq. (31): hold δE over N samples, return the deflection.
+"""The compiled objective of eq. (31): hold δE over N samples, return the deflection of Z.
 
 Every function here is ``numba.njit(cache=True)``; they call the plant's compiled
 :func:`msev_cli.plant.integrate.step` and the trajectory's compiled
 :func:`msev_cli.trajectory.path.z_nom_eval`, so that one cost evaluation runs without Python.
+
+Argument order. The prediction :func:`predict` is a multi-sample step of the plant and takes the
+plant's order ``(t, x, u, params, T, n_sub)`` (see :mod:`msev_cli.plant.integrate`), then the
+horizon. The objectives are functions of δE for an optimiser, so they take δE first, as SciPy's
+objectives ``f(x, *args)`` do, and then the same *prediction arguments* ``(t0, x0, params, T,
+n_sub, horizon)`` followed by the trajectory ``(table, mode)``. The searches take their own
+settings first and then those arguments, in that order.
 """
 
 from __future__ import annotations
@@ -22,10 +29,31 @@ PENALTY = 1.0e12
 
 
 @numba.njit(cache=True)
-def predict(x0, de, horizon, T, n_sub, t0, params):
-    """Integrate ``horizon`` samples from ``x0`` with δE = ``de`` held and δA = δR = 0 (compiled).
+def predict(t0, x0, de, params, T, n_sub, horizon):
+    """The prediction of eq. (31): ``horizon`` samples from ``x0`` with δE = ``de`` held and
+    δA = δR = 0, no wind (compiled).
 
-    Returns the state at ``t0 + horizon*T``, or NaNs if a step leaves the plant's domain.
+    Parameters
+    ----------
+    t0 : float
+        Time of ``x0`` (s), kT.
+    x0 : ndarray, shape (12,)
+        The nominal state x(kT).
+    de : float
+        Elevator deflection (rad), held over the horizon.
+    params : ndarray
+        The aircraft's parameter vector.
+    T : float
+        Sampling period (s).
+    n_sub : int
+        RK4 substeps per period.
+    horizon : int
+        N.
+
+    Returns
+    -------
+    ndarray, shape (12,)
+        The state at ``t0 + horizon*T``, or NaNs if a step leaves the plant's domain.
     """
     u = np.zeros(3)
     u[_st.DE] = de
@@ -40,25 +68,38 @@ def predict(x0, de, horizon, T, n_sub, t0, params):
 
 
 @numba.njit(cache=True)
-def deflection_cost(de, x0, horizon, T, n_sub, t0, params, table, mode):
+def deflection(de, t0, x0, params, T, n_sub, horizon, table, mode):
+    """The signed deflection Z((k+N)T) − Z_nom((k+N)T) (m) of holding δE = ``de`` (compiled).
+
+    Arguments as :func:`deflection_cost`; NaN if the prediction leaves the plant's domain.
+    """
+    x = predict(t0, x0, de, params, T, n_sub, horizon)
+    z = x[_st.Z]
+    if not np.isfinite(z):
+        return np.nan
+    return z - z_nom_eval(table, mode, x[_st.X], t0 + horizon * T)
+
+
+@numba.njit(cache=True)
+def deflection_cost(de, t0, x0, params, T, n_sub, horizon, table, mode):
     """Eq. (31): the cost [Z((k+N)T) − Z_nom((k+N)T)]² of holding δE = ``de`` from ``x0`` (compiled).
 
     Parameters
     ----------
     de : float
         Candidate elevator deflection (rad), held over ``horizon`` samples.
+    t0 : float
+        kT (s).
     x0 : ndarray, shape (12,)
         Nominal state at ``t0`` = kT.
-    horizon : int
-        N.
+    params : ndarray
+        The aircraft's parameter vector.
     T : float
         Sampling period (s).
     n_sub : int
         RK4 substeps per period of the prediction.
-    t0 : float
-        kT (s).
-    params : ndarray
-        The aircraft's parameter vector.
+    horizon : int
+        N.
     table, mode
         The trajectory, from :meth:`msev_cli.trajectory.Trajectory.table` and ``.mode``.
 
@@ -67,33 +108,39 @@ def deflection_cost(de, x0, horizon, T, n_sub, t0, params, table, mode):
     float
         The squared deflection (m²), or :data:`PENALTY` if the prediction leaves the domain.
     """
-    e = deflection(de, x0, horizon, T, n_sub, t0, params, table, mode)
+    e = deflection(de, t0, x0, params, T, n_sub, horizon, table, mode)
     if not np.isfinite(e):
         return PENALTY
     return e * e
 
 
 @numba.njit(cache=True)
-def deflection(de, x0, horizon, T, n_sub, t0, params, table, mode):
-    """The signed deflection Z((k+N)T) − Z_nom((k+N)T) (m) of holding δE = ``de`` (compiled).
+def snap_to_bound(de, f, lo, hi, snap, t0, x0, params, T, n_sub, horizon, table, mode):
+    """Replace a solution of eq. (31) within ``snap`` of a bound by the bound when that is no
+    worse, so that "on a bound" is exact (compiled).
 
-    Arguments as :func:`deflection_cost`; NaN if the prediction leaves the plant's domain.
+    Parameters
+    ----------
+    de, f : float
+        The solution (rad) and its cost (m²).
+    lo, hi : float
+        The elevator bounds (rad).
+    snap : float
+        Distance (rad) within which a bound is tried.
+    t0, x0, params, T, n_sub, horizon, table, mode
+        As in :func:`deflection_cost`.
+
+    Returns
+    -------
+    de, f : float
+        The solution, possibly the bound, and its cost.
+    nfev : int
+        Cost evaluations spent (0, 1 or 2).
     """
-    x = predict(x0, de, horizon, T, n_sub, t0, params)
-    z = x[_st.Z]
-    if not np.isfinite(z):
-        return np.nan
-    return z - z_nom_eval(table, mode, x[_st.X], t0 + horizon * T)
-
-
-
-@numba.njit(cache=True)
-def snap_to_bound(de, f, lo, hi, snap, x0, horizon, T, n_sub, t0, params, table, mode):
-    """Replace a solution within ``snap`` of a bound by the bound when that is no worse."""
     n = 0
     for bound in (lo, hi):
         if abs(de - bound) <= snap and de != bound:
-            fb = deflection_cost(bound, x0, horizon, T, n_sub, t0, params, table, mode)
+            fb = deflection_cost(bound, t0, x0, params, T, n_sub, horizon, table, mode)
             n += 1
             if fb <= f:
                 de = bound
@@ -101,10 +148,9 @@ def snap_to_bound(de, f, lo, hi, snap, x0, horizon, T, n_sub, t0, params, table,
     return de, f, n
 
 
-
 @numba.njit(cache=True)
 def secant_search(
-    guess, slope, lo, hi, xatol, maxfun, snap, x0, horizon, T, n_sub, t0, params, table, mode
+    guess, slope, lo, hi, xatol, maxfun, snap, t0, x0, params, T, n_sub, horizon, table, mode
 ):  # fmt: skip
     """Eq. (31) at one sample by a bounded secant iteration on the signed deflection (compiled).
 
@@ -112,9 +158,26 @@ def secant_search(
     over [lo, hi] is the root of e, or the bound nearest to it. From ``guess`` the iteration takes
     secant steps clipped to the bounds, the first with ``slope`` (de/dδE at the previous sample),
     and stops when a step is at most ``xatol`` or when it is clipped onto the bound it starts
-    from. It gives up (``converged`` false; the caller falls back to :func:`bounded_search`) when
-    the slope is not usable, changes sign (e is not monotone there), a prediction leaves the
-    domain, or ``maxfun`` is reached.
+    from. It gives up (``converged`` false; the caller falls back to
+    :func:`msev_cli.nominal.search.bounded_search`) when the slope is not usable, changes sign
+    (e is not monotone there), a prediction leaves the domain, or ``maxfun`` is reached.
+
+    Parameters
+    ----------
+    guess : float
+        Starting point (rad): the previous sample's solution.
+    slope : float
+        de/dδE (m/rad) at the previous sample; NaN to estimate it by a finite difference.
+    lo, hi : float
+        The elevator bounds (rad).
+    xatol : float
+        Stop when a step is at most this (rad).
+    maxfun : int
+        Largest number of evaluations.
+    snap : float
+        As in :func:`snap_to_bound`, applied to the solution.
+    t0, x0, params, T, n_sub, horizon, table, mode
+        As in :func:`deflection_cost`.
 
     Returns
     -------
@@ -128,13 +191,13 @@ def secant_search(
         False when the iteration gave up; ``de``, ``f`` are then not a solution.
     """
     a = guess
-    ea = deflection(a, x0, horizon, T, n_sub, t0, params, table, mode)
+    ea = deflection(a, t0, x0, params, T, n_sub, horizon, table, mode)
     n = 1
     ok = np.isfinite(ea)
     s = slope
     if ok and not (np.isfinite(s) and s != 0.0):
         h = 1e-3 if a + 1e-3 <= hi else -1e-3
-        eh = deflection(a + h, x0, horizon, T, n_sub, t0, params, table, mode)
+        eh = deflection(a + h, t0, x0, params, T, n_sub, horizon, table, mode)
         n += 1
         s = (eh - ea) / h
         ok = np.isfinite(s) and s != 0.0
@@ -146,7 +209,7 @@ def secant_search(
         if b == a:  # clipped onto the bound it starts from: the root lies beyond it
             converged = True
             break
-        eb = deflection(b, x0, horizon, T, n_sub, t0, params, table, mode)
+        eb = deflection(b, t0, x0, params, T, n_sub, horizon, table, mode)
         n += 1
         if not np.isfinite(eb):
             ok = False
@@ -164,8 +227,9 @@ def secant_search(
         a, ea = b, eb
     if not converged:
         return best, ebest * ebest, n, np.nan, False
-    de, f, n3 = snap_to_bound(best, ebest * ebest, lo, hi, snap, x0, horizon, T, n_sub, t0, params, table,
-                      mode)  # fmt: skip
+    de, f, n3 = snap_to_bound(
+        best, ebest * ebest, lo, hi, snap, t0, x0, params, T, n_sub, horizon, table, mode
+    )
     return de, f, n + n3, s, True
 
 

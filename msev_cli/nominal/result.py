@@ -1,4 +1,5 @@
-"""The result of the nominal search of eq. (31), and its feasibility checks."""
+"""The result of the nominal search of eq. (31), and its feasibility checks (the infeasibility
+rule, applied to a computed result and to one loaded from the cache alike)."""
 
 from __future__ import annotations
 
@@ -32,7 +33,7 @@ class NominalResult:
     horizon : int
         N.
     method : str
-        ``"bounded"`` or ``"nelder-mead"``.
+        ``"bounded"``, ``"secant"`` or ``"nelder-mead"``.
     bounds : tuple of float
         Elevator bounds (rad).
     T : float

@@ -1,8 +1,13 @@
 """The search of eq. (31), sample by sample (Fig. 2), with the method the section names.
 
-See :mod:`msev_cli.nominal` for the methods; the compiled cost is in
-:mod:`msev_cli.nominal.kernels`. SciPy's optimisers are imported inside the functions that use
-them.
+See :mod:`msev_cli.nominal` for the methods; the compiled objective is in
+:mod:`msev_cli.nominal.kernels`, whose argument order the searches here keep (their own settings,
+then the prediction arguments ``t0, x0, params, T, n_sub, horizon`` and the trajectory ``table,
+mode``). SciPy's optimisers are imported inside the functions that use them.
+
+:func:`compute_nominal` is the entry point for plain arguments (a notebook, a test, a benchmark):
+it validates them once. :func:`run_search` trusts validated ones (the run schema's, through
+:func:`msev_cli.nominal.store.load_or_compute_nominal`).
 """
 
 from __future__ import annotations
@@ -13,19 +18,31 @@ import numpy as np
 
 from ..plant import integrate as _integrate
 from ..plant import state as _st
-from ..trajectory.path import ALONG_X
 from .kernels import PENALTY, deflection_cost, secant_search, snap_to_bound
 from .result import NominalResult, check_feasibility
 from .settings import validate, validate_run
 
-__all__ = ["bounded_search", "compute_nominal", "fminbound"]
+__all__ = ["bounded_search", "compute_nominal", "fminbound", "run_search"]
 
 
-def fminbound(a, b, xatol, maxfun, x0, horizon, T, n_sub, t0, params, table, mode):
-    """Brent's bounded minimisation of :func:`deflection_cost` over δE in [a, b].
+def fminbound(a, b, xatol, maxfun, t0, x0, params, T, n_sub, horizon, table, mode):
+    """Brent's bounded minimisation of the cost of eq. (31) over δE in [a, b].
 
     :func:`scipy.optimize.minimize_scalar` with ``method="bounded"`` (``xatol``, ``maxiter =
-    maxfun``) on the compiled cost, counting the evaluations that left the plant's domain.
+    maxfun``) on the compiled :func:`~msev_cli.nominal.kernels.deflection_cost`, counting the
+    evaluations that left the plant's domain.
+
+    Parameters
+    ----------
+    a, b : float
+        The interval (rad).
+    xatol : float
+        Tolerance on δE (rad).
+    maxfun : int
+        Largest number of iterations.
+    t0, x0, params, T, n_sub, horizon, table, mode
+        The prediction and the trajectory, as in
+        :func:`~msev_cli.nominal.kernels.deflection_cost`.
 
     Returns
     -------
@@ -34,14 +51,15 @@ def fminbound(a, b, xatol, maxfun, x0, horizon, T, n_sub, t0, params, table, mod
     nfev : int
         Cost evaluations.
     npen : int
-        Evaluations whose prediction left the plant's domain (cost :data:`PENALTY`).
+        Evaluations whose prediction left the plant's domain (cost
+        :data:`~msev_cli.nominal.kernels.PENALTY`).
     """
     from scipy.optimize import minimize_scalar
 
     penalised = [0]
 
     def cost(de):
-        f = deflection_cost(de, x0, horizon, T, n_sub, t0, params, table, mode)
+        f = deflection_cost(de, t0, x0, params, T, n_sub, horizon, table, mode)
         penalised[0] += f >= PENALTY
         return f
 
@@ -51,15 +69,29 @@ def fminbound(a, b, xatol, maxfun, x0, horizon, T, n_sub, t0, params, table, mod
     return float(res.x), float(res.fun), int(res.nfev), penalised[0]
 
 
-
 def bounded_search(
-    guess, lo, hi, window, xatol, maxfun, snap, x0, horizon, T, n_sub, t0, params, table, mode
+    guess, lo, hi, window, xatol, maxfun, snap, t0, x0, params, T, n_sub, horizon, table, mode
 ):
     """Eq. (31) at one sample by the warm-started bounded method.
 
     :func:`fminbound` over ``[guess − window, guess + window] ∩ [lo, hi]``; if the minimiser is
     within ``10 xatol`` of an edge of that window that is not a bound, again over ``[lo, hi]``
-    (the better of the two is kept); then :func:`_snap`.
+    (the better of the two is kept); then :func:`~msev_cli.nominal.kernels.snap_to_bound`.
+
+    Parameters
+    ----------
+    guess : float
+        Centre of the window (rad): the previous sample's solution.
+    lo, hi : float
+        The elevator bounds (rad).
+    window : float
+        Half-width of the warm-start window (rad).
+    xatol, maxfun : float, int
+        As in :func:`fminbound`.
+    snap : float
+        As in :func:`~msev_cli.nominal.kernels.snap_to_bound`.
+    t0, x0, params, T, n_sub, horizon, table, mode
+        As in :func:`fminbound`.
 
     Returns
     -------
@@ -70,46 +102,38 @@ def bounded_search(
     npen : int
         Evaluations whose prediction left the plant's domain.
     """
+    args = (t0, x0, params, T, n_sub, horizon, table, mode)
     a = max(lo, guess - window)
     b = min(hi, guess + window)
-    de, f, n, npen = fminbound(a, b, xatol, maxfun, x0, horizon, T, n_sub, t0, params, table, mode)
+    de, f, n, npen = fminbound(a, b, xatol, maxfun, *args)
     edge = 10.0 * xatol
     if (a > lo and de - a <= edge) or (b < hi and b - de <= edge):
-        de2, f2, n2, p2 = fminbound(
-            lo, hi, xatol, maxfun, x0, horizon, T, n_sub, t0, params, table, mode
-        )
+        de2, f2, n2, p2 = fminbound(lo, hi, xatol, maxfun, *args)
         n += n2
         npen += p2
         if f2 <= f:
             de = de2
             f = f2
-    de, f, n3 = snap_to_bound(de, f, lo, hi, snap, x0, horizon, T, n_sub, t0, params, table, mode)
+    de, f, n3 = snap_to_bound(de, f, lo, hi, snap, *args)
     return de, f, n + n3, npen
 
 
-
-def _progress_bar(total, enabled, desc):
-    from tqdm.auto import tqdm
-
-    stream = sys.stderr
-    on = bool(enabled) and hasattr(stream, "isatty") and stream.isatty()
-    return tqdm(total=total, desc=desc, unit="sample", disable=not on, leave=False, file=stream)
-
-
-def _nelder_mead(cfg, x0, t0, guess, horizon, T, n_pred, params, table, mode):
+def _nelder_mead(cfg, guess, t0, x0, params, T, n_sub, horizon, table, mode):
     """Eq. (31) at one sample by Nelder–Mead (SciPy, with bounds), from ``guess``.
 
     The initial simplex is ``[guess, guess ± simplex_step]``; the search stops when the simplex is
-    within ``xatol`` in δE and ``fatol`` in cost. Returns ``(de, f, nfev, npen)``.
+    within ``xatol`` in δE and ``fatol`` in cost. Returns ``(de, f, nfev, npen)`` as
+    :func:`bounded_search` does.
     """
     from scipy.optimize import minimize
 
+    args = (t0, x0, params, T, n_sub, horizon, table, mode)
     lo, hi = cfg["bounds"]
     count = [0, 0]
 
     def cost(v):
         count[0] += 1
-        f = deflection_cost(float(v[0]), x0, horizon, T, n_pred, t0, params, table, mode)
+        f = deflection_cost(float(v[0]), *args)
         count[1] += f >= PENALTY
         return f
 
@@ -129,8 +153,56 @@ def _nelder_mead(cfg, x0, t0, guess, horizon, T, n_pred, params, table, mode):
     )
     de = float(np.clip(res.x[0], lo, hi))
     f = float(res.fun)
-    de, f, n = snap_to_bound(de, f, lo, hi, cfg["snap"], x0, horizon, T, n_pred, t0, params, table, mode)
+    de, f, n = snap_to_bound(de, f, lo, hi, cfg["snap"], *args)
     return de, f, count[0] + n, count[1]
+
+
+def _sample_search(cfg, params, T, n_pred, horizon, table, mode):
+    """The search of one sample of eq. (31) for ``cfg["method"]``.
+
+    Returns ``search(t, x, guess, slope) -> (de, nfev, npen, slope)``: from the nominal state ``x``
+    at time ``t``, warm-started at ``guess`` (and, for ``secant``, the previous ``slope``), the
+    elevator, the cost evaluations, those that left the plant's domain, and the next slope.
+    ``secant`` falls back to ``bounded`` where it gives up.
+    """
+    lo, hi = cfg["bounds"]
+    xatol, maxiter, snap = cfg["xatol"], cfg["maxiter"], cfg["snap"]
+
+    def bounded(t, x, guess, slope):
+        de, _, n, npen = bounded_search(
+            guess, lo, hi, cfg["window"], xatol, maxiter, snap, t, x, params, T, n_pred, horizon,
+            table, mode,
+        )  # fmt: skip
+        return de, n, npen, slope
+
+    def secant(t, x, guess, slope):
+        de, _, n, slope, converged = secant_search(
+            guess, slope, lo, hi, xatol, maxiter, snap, t, x, params, T, n_pred, horizon, table,
+            mode,
+        )  # fmt: skip
+        if converged:
+            return de, n, 0, slope
+        de, n2, npen, _ = bounded(t, x, guess, slope)
+        return de, n + n2, npen, slope
+
+    def nelder_mead(t, x, guess, slope):
+        de, _, n, npen = _nelder_mead(cfg, guess, t, x, params, T, n_pred, horizon, table, mode)
+        return de, n, npen, slope
+
+    return {"bounded": bounded, "secant": secant, "nelder-mead": nelder_mead}[cfg["method"]]
+
+
+def _progress_bar(total, enabled, desc):
+    from tqdm.auto import tqdm
+
+    stream = sys.stderr
+    on = bool(enabled) and hasattr(stream, "isatty") and stream.isatty()
+    return tqdm(total=total, desc=desc, unit="sample", disable=not on, leave=False, file=stream)
+
+
+def plant_substeps(aircraft, T):
+    """RK4 substeps per period of the plant itself at sampling period ``T``."""
+    return int(aircraft.n_substeps(T))
 
 
 def compute_nominal(
@@ -152,10 +224,13 @@ def compute_nominal(
     x((k+1)T). The first sample's search starts from the trim elevator, every later one from the
     previous solution.
 
+    The entry point for plain arguments: ``T``, ``samples``, ``horizon`` and the settings are
+    validated here, once (:func:`msev_cli.nominal.settings.validate`).
+
     Parameters
     ----------
     aircraft : msev_cli.plant.Aircraft
-        Provides ``params``, ``n_sub`` and ``trim``.
+        Provides ``params``, ``n_substeps`` and ``trim``.
     trajectory : msev_cli.trajectory.Trajectory
         Z_nom and the initial state.
     T : float
@@ -187,52 +262,37 @@ def compute_nominal(
         if tol is not None:
             nominal_section["xatol"] = tol
     cfg = validate(nominal_section)
+    T, samples, horizon = validate_run(T, samples, horizon)
     result = run_search(aircraft, trajectory, T, samples, horizon, cfg, progress)
     return check_feasibility(result, cfg["infeasible_run"], cfg["on_infeasible"])
 
 
-def plant_substeps(aircraft, T):
-    """RK4 substeps per period of the plant itself at sampling period ``T``."""
-    return int(aircraft.n_substeps(T))
+def run_search(aircraft, trajectory, T, samples, horizon, cfg, progress=False):
+    """Eq. (31) over K samples (Fig. 2) from validated arguments, which are trusted.
 
+    The search of :func:`compute_nominal` without its validation and without the infeasibility
+    rule (:func:`~msev_cli.nominal.result.check_feasibility`, which the callers apply, also to a
+    result loaded from the cache).
 
-def _sample_search(cfg, horizon, T, n_pred, params, table, mode):
-    """The search of one sample of eq. (31) for ``cfg["method"]``.
+    Parameters
+    ----------
+    aircraft, trajectory
+        As in :func:`compute_nominal`.
+    T : float
+        Sampling period (s), > 0.
+    samples, horizon : int
+        K >= 1 and N >= 1.
+    cfg : dict
+        A ``nominal`` section as :func:`msev_cli.nominal.settings.validate` returns it.
+    progress : bool
+        Show a progress bar (only when stderr is a terminal).
 
-    Returns ``search(x, t, guess, slope) -> (de, nfev, npen, slope)``: from the nominal state ``x``
-    at time ``t``, warm-started at ``guess`` (and, for ``secant``, the previous ``slope``), the
-    elevator, the cost evaluations, those that left the plant's domain, and the next slope.
-    ``secant`` falls back to ``bounded`` where it gives up.
+    Returns
+    -------
+    NominalResult
+        ``status`` ``"ok"`` or ``"failed"``.
     """
-    lo, hi = cfg["bounds"]
-    xatol, maxiter, snap = cfg["xatol"], cfg["maxiter"], cfg["snap"]
-
-    def bounded(x, t, guess, slope):
-        de, _, n, npen = bounded_search(
-            guess, lo, hi, cfg["window"], xatol, maxiter, snap, x, horizon, T, n_pred, t, params,
-            table, mode,
-        )  # fmt: skip
-        return de, n, npen, slope
-
-    def secant(x, t, guess, slope):
-        de, _, n, slope, converged = secant_search(
-            guess, slope, lo, hi, xatol, maxiter, snap, x, horizon, T, n_pred, t, params, table,
-            mode,
-        )  # fmt: skip
-        if converged:
-            return de, n, 0, slope
-        de, n2, npen, _ = bounded(x, t, guess, slope)
-        return de, n + n2, npen, slope
-
-    def nelder_mead(x, t, guess, slope):
-        de, _, n, npen = _nelder_mead(cfg, x, t, guess, horizon, T, n_pred, params, table, mode)
-        return de, n, npen, slope
-
-    return {"bounded": bounded, "secant": secant, "nelder-mead": nelder_mead}[cfg["method"]]
-
-
-def run_search(aircraft, trajectory, T, samples, horizon, cfg, progress):
-    T, K, N = validate_run(T, samples, horizon)
+    K, N = samples, horizon
     params = np.ascontiguousarray(aircraft.params, dtype=np.float64)
     n_sub = plant_substeps(aircraft, T)
     n_pred = n_sub if cfg["n_sub"] is None else cfg["n_sub"]
@@ -250,11 +310,11 @@ def run_search(aircraft, trajectory, T, samples, horizon, cfg, progress):
     slope = np.nan  # secant: estimated by a finite difference at the first sample
     code0 = int(_integrate.domain_error(x0, params))
     fail_k, code = (0, code0) if code0 else (-1, 0)
-    search = _sample_search(cfg, N, T, n_pred, params, table, mode)
+    search = _sample_search(cfg, params, T, n_pred, N, table, mode)
     wind = np.zeros(3)
     with _progress_bar(K, progress, f"nominal N={N}") as bar:
         for k in range(K if fail_k < 0 else 0):
-            de, evals[k], npen, slope = search(xs[k], k * T, guess, slope)
+            de, evals[k], npen, slope = search(k * T, xs[k], guess, slope)
             limited[k] = npen > 0
             us[k, _st.DE] = de
             x_next = _integrate.step(k * T, xs[k], us[k], params, wind, T, n_sub)
@@ -281,10 +341,7 @@ def run_search(aircraft, trajectory, T, samples, horizon, cfg, progress):
             )
             us[fail_k + 1 :, :] = np.nan
         msgs.append(failure)
-    if mode == ALONG_X:
-        z_des = trajectory.z_nom(xs[:, _st.X])
-    else:
-        z_des = trajectory.z_nom(np.arange(K + 1) * T)
+    z_des = trajectory.z_nom_state(xs, np.arange(K + 1) * T)
     z_des = np.where(np.isfinite(xs[:, _st.Z]), z_des, np.nan)
     return NominalResult(
         x=xs,

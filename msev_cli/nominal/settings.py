@@ -1,7 +1,10 @@
 """The ``nominal`` configuration section of eq. (31): its defaults and its rules.
 
-This module loads neither numba nor SciPy, so that validating a configuration (before every job
-of a sweep) stays cheap; the search itself is in :mod:`msev_cli.nominal.search`.
+The section is validated once, by the run schema (through
+:func:`msev_cli.plant.aircraft_loop.validate`) or by
+:func:`msev_cli.nominal.search.compute_nominal` for plain arguments; the search, the cache key and
+the cache trust the dict :func:`validate` returns. This module loads neither numba nor SciPy, so
+that validating a configuration (before every job of a sweep) stays cheap.
 """
 
 from __future__ import annotations
@@ -11,7 +14,7 @@ from collections.abc import Mapping
 from ..errors import ConfigError
 from ..validators import as_finite, as_int
 
-__all__ = ["DEFAULTS", "METHODS", "validate", "validate_horizon", "validate_run"]
+__all__ = ["DEFAULTS", "METHODS", "validate", "validate_run"]
 
 #: The optimisers: bounded scalar methods (Brent; a bounded secant) and the paper's Nelder–Mead.
 METHODS = ("bounded", "secant", "nelder-mead")
@@ -30,10 +33,6 @@ DEFAULTS = {
     "infeasible_run": 20,
     "on_infeasible": "warn",
 }
-
-def validate_horizon(horizon):
-    """Check the prediction horizon N (top-level key ``horizon``) and return it as an int."""
-    return as_int("horizon", horizon, 1)
 
 
 def validate(section):
@@ -63,9 +62,7 @@ def validate(section):
             raise ConfigError(f"nominal.{key}", section[key], "unknown key")
     cfg = {**DEFAULTS, **dict(section)}
     if cfg["method"] not in METHODS:
-        raise ConfigError(
-            "nominal.method", cfg["method"], f"must be one of {list(METHODS)}"
-        )
+        raise ConfigError("nominal.method", cfg["method"], f"must be one of {list(METHODS)}")
     bounds = cfg["bounds"]
     rule = "must be [lower, upper] in rad, two finite numbers"
     if isinstance(bounds, (str, bytes, Mapping)) or not hasattr(bounds, "__len__"):
@@ -93,13 +90,16 @@ def validate(section):
 
 
 def validate_run(T, samples, horizon):
-    """Check the run-level arguments of the search: ``T > 0`` (s), ``samples >= 1``, N >= 1.
+    """Check the run-level arguments of the search of eq. (31): the sampling period ``T > 0``
+    (s), the number of samples K >= 1 and the horizon N >= 1 (keys ``T``, ``samples``,
+    ``horizon``).
 
     Returns
     -------
     (float, int, int)
+        ``T``, K and N.
     """
     T = as_finite("T", T, "must be a finite number > 0 (s)")
     if T <= 0.0:
         raise ConfigError("T", T, "must be a finite number > 0 (s)")
-    return T, as_int("samples", samples, 1), validate_horizon(horizon)
+    return T, as_int("samples", samples, 1), as_int("horizon", horizon, 1)

@@ -3,6 +3,11 @@
 :func:`load_or_compute_nominal` stores results under ``cache_dir`` as ``nominal-<key>.npz``, keyed
 by :func:`cache_key`, and writes them atomically (a temporary file in the same directory, then
 :func:`os.replace`), so parallel jobs computing the same key are safe.
+
+Both trust their arguments: the ``nominal`` section as :func:`msev_cli.nominal.settings.validate`
+returns it, and ``T`` (float > 0), ``samples`` and ``horizon`` (ints >= 1) as the run schema
+(:func:`msev_cli.schema.validate`) leaves them. For plain arguments use
+:func:`msev_cli.nominal.search.compute_nominal`.
 """
 
 from __future__ import annotations
@@ -17,9 +22,8 @@ import numpy as np
 from ..cache import atomic_savez, code_fingerprint, content_key, load_npz
 from .result import NominalResult, check_feasibility
 from .search import plant_substeps, run_search
-from .settings import validate, validate_run
 
-__all__ = ["CACHE_FORMAT", "cache_key", "cache_path", "load_or_compute_nominal"]
+__all__ = ["CACHE_FORMAT", "OPTIMISER_KEYS", "cache_key", "cache_path", "load_or_compute_nominal"]
 
 #: Version of the cache file layout and of the algorithm; bump it to invalidate every cached nominal.
 CACHE_FORMAT = 1
@@ -71,31 +75,42 @@ def _plain(obj):
     return repr(obj)
 
 
-def cache_key(aircraft, trajectory, T, samples, horizon, nominal_section):
+def cache_key(aircraft, trajectory, T, samples, horizon, nominal):
     """SHA-256 key of everything the nominal solution depends on, and nothing else.
 
     The key hashes: the cache format :data:`CACHE_FORMAT`; the plant (parameter vector, substeps,
-    its configuration mapping when the aircraft exposes ``.config``, and a fingerprint of the plant's
-    and this module's source code); the validated trajectory section; T; N; K; and the optimiser
-    settings (:data:`OPTIMISER_KEYS` of the validated nominal section). ``infeasible_run`` and
-    ``on_infeasible`` are not in it: they are applied to the cached arrays after loading.
+    its configuration mapping when the aircraft exposes ``.config``); a fingerprint of the source
+    code of the compiled kernels (:func:`msev_cli.cache.code_fingerprint`: the plant, trajectory
+    and nominal packages); the validated trajectory section; T; N; K; and the optimiser settings
+    (:data:`OPTIMISER_KEYS` of the nominal section). ``infeasible_run`` and ``on_infeasible`` are
+    not in it: they are applied to the cached arrays after loading.
+
+    Parameters
+    ----------
+    aircraft : msev_cli.plant.Aircraft
+    trajectory : msev_cli.trajectory.Trajectory
+    T : float
+        Sampling period (s), validated.
+    samples, horizon : int
+        K and N, validated.
+    nominal : dict
+        The ``nominal`` section as :func:`msev_cli.nominal.settings.validate` returns it
+        (trusted: a key is computed from what is given).
 
     Returns
     -------
     str
         64 hex digits.
     """
-    T, K, N = validate_run(T, samples, horizon)
-    cfg = validate(nominal_section)
     payload = {
         "format": CACHE_FORMAT,
         "plant": _plant_identity(aircraft, T),
         "code": code_fingerprint(),
         "trajectory": _plain(trajectory.config),
         "T": repr(T),
-        "horizon": N,
-        "samples": K,
-        "optimiser": _plain({k: cfg[k] for k in OPTIMISER_KEYS}),
+        "horizon": horizon,
+        "samples": samples,
+        "optimiser": _plain({k: nominal[k] for k in OPTIMISER_KEYS}),
     }
     return content_key(payload)
 
@@ -163,16 +178,17 @@ def load_result(path, key=None):
 
 
 def load_or_compute_nominal(
-    aircraft, trajectory, T, samples, horizon, nominal_section, cache_dir, progress=False
+    aircraft, trajectory, T, samples, horizon, nominal, cache_dir, progress=False
 ):
-    """The nominal solution from the cache under ``cache_dir``, or computed and stored there.
+    """The nominal solution of eq. (31) from the cache under ``cache_dir``, or computed and
+    stored there; the infeasibility rule is applied to either.
 
     Parameters
     ----------
     aircraft, trajectory, T, samples, horizon
-        As in :func:`compute_nominal`.
-    nominal_section : Mapping or None
-        The ``nominal`` configuration section (validated here).
+        As in :func:`cache_key` (validated, trusted).
+    nominal : dict
+        The ``nominal`` section as :func:`msev_cli.nominal.settings.validate` returns it.
     cache_dir : str, os.PathLike or None
         The cache directory (top-level ``cache_dir``, default ``runs/.cache``); created if missing.
         ``None`` disables the cache.
@@ -184,18 +200,15 @@ def load_or_compute_nominal(
     (NominalResult, bool)
         The result and whether it came from the cache (``cache_hit``).
     """
-    cfg = validate(nominal_section)
+    rule = nominal["infeasible_run"], nominal["on_infeasible"]
     if cache_dir is None:
-        result = run_search(aircraft, trajectory, T, samples, horizon, cfg, progress)
-        return check_feasibility(result, cfg["infeasible_run"], cfg["on_infeasible"]), False
-    key = cache_key(aircraft, trajectory, T, samples, horizon, cfg)
+        result = run_search(aircraft, trajectory, T, samples, horizon, nominal, progress)
+        return check_feasibility(result, *rule), False
+    key = cache_key(aircraft, trajectory, T, samples, horizon, nominal)
     path = cache_path(cache_dir, key)
     result = load_result(path, key) if path.exists() else None
     hit = result is not None
     if not hit:
-        result = run_search(aircraft, trajectory, T, samples, horizon, cfg, progress)
+        result = run_search(aircraft, trajectory, T, samples, horizon, nominal, progress)
         save_result(path, result, key)
-    return check_feasibility(result, cfg["infeasible_run"], cfg["on_infeasible"]), hit
-
-
-# numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
+    return check_feasibility(result, *rule), hit
