@@ -68,13 +68,16 @@ STAMP_NAME = "msev-kernels.stamp"
 _checked: set = set()
 
 
-#: The packages with compiled kernels, each with the packages whose kernels it inlines.
+#: The subpackages of msev that define compiled kernels, each with the subpackages whose kernels
+#: its own call (and numba inlines): a plant kernel depends on the plant's sources only, a
+#: trajectory kernel on the trajectory's, a nominal kernel (the objective of eq. (31) calls
+#: ``plant.integrate.step`` and ``trajectory.path.z_nom_eval``) on all three.
 KERNEL_PACKAGES = {"plant": (), "trajectory": (), "nominal": ("plant", "trajectory")}
 
 
 def compiled_sources(packages=None) -> list[Path]:
-    """The source files of msev's compiled kernels and of the code they inline: the plant, the
-    trajectory and the nominal control packages (or only ``packages``)."""
+    """The source files of msev's compiled kernels and of the code they inline: every ``*.py`` of
+    the packages of :data:`KERNEL_PACKAGES` (or only of ``packages``), package by package."""
     root = Path(__file__).resolve().parent
     names = KERNEL_PACKAGES if packages is None else packages
     return [f for name in names for f in sorted((root / name).glob("*.py"))]
@@ -82,10 +85,21 @@ def compiled_sources(packages=None) -> list[Path]:
 
 def kernel_sources(kernel) -> list[Path]:
     """The :func:`compiled_sources` whose code ``kernel`` can inline: those of its own package and
-    of the packages it calls (a plant kernel inlines only plant code; a nominal kernel inlines the
-    plant and the trajectory too)."""
+    of the packages it calls (:data:`KERNEL_PACKAGES`).
+
+    Raises
+    ------
+    ValueError
+        The kernel is defined outside the packages of :data:`KERNEL_PACKAGES`: list its package
+        there, with the packages it calls, so that the guard covers it.
+    """
     home = Path(kernel.py_func.__code__.co_filename).resolve().parent.name
-    return compiled_sources((home, *KERNEL_PACKAGES.get(home, ())))
+    if home not in KERNEL_PACKAGES:
+        raise ValueError(
+            f"compiled kernel {kernel.py_func.__qualname__!r} is in msev_cli/{home}, which "
+            f"msev_cli.cache.KERNEL_PACKAGES does not list"
+        )
+    return compiled_sources((home, *KERNEL_PACKAGES[home]))
 
 
 def code_fingerprint(files=None) -> str:
@@ -107,7 +121,8 @@ def drop_stale_kernels(kernel) -> bool:
     :func:`code_fingerprint` of :func:`kernel_sources` the files there were built from. When it
     differs, every cached kernel of those modules in that directory is deleted, so that numba
     compiles them again, and the stamp is rewritten. Other files in the directory are left
-    alone; an edit of ``nominal.py`` leaves the plant's cache in place.
+    alone; an edit of ``nominal/*.py`` leaves the plant's cache in place, an edit of
+    ``plant/*.py`` drops the nominal kernels too.
 
     Call it at the end of each module that defines kernels, before any of them runs; the work is
     done once per process and directory. Returns whether files were deleted.

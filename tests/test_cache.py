@@ -15,28 +15,54 @@ from msev_cli import cache
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def fake_kernel(cache_dir, source="nominal.py"):
+def fake_kernel(cache_dir, source="nominal/kernels.py"):
     code = SimpleNamespace(co_filename=str(ROOT / "msev_cli" / source))
     return SimpleNamespace(
-        stats=SimpleNamespace(cache_path=str(cache_dir)), py_func=SimpleNamespace(__code__=code)
+        stats=SimpleNamespace(cache_path=str(cache_dir)),
+        py_func=SimpleNamespace(__code__=code, __qualname__="f"),
     )
 
 
-def test_a_plant_kernel_depends_on_the_plant_only_a_nominal_kernel_on_everything():
-    pkg = (ROOT / "msev_cli").resolve()
-    plant = cache.kernel_sources(fake_kernel("x", "plant/integrate.py"))
-    assert plant == sorted((pkg / "plant").glob("*.py"))
-    assert cache.kernel_sources(fake_kernel("x", "nominal.py")) == cache.compiled_sources()
-    assert cache.kernel_sources(fake_kernel("x", "trajectory.py")) == cache.compiled_sources()
+PKG = (ROOT / "msev_cli").resolve()
 
 
-def test_the_fingerprint_covers_the_plant_the_trajectory_and_the_nominal_control(tmp_path):
-    # every module that defines a cached kernel, and the constants modules they inline
-    pkg = (ROOT / "msev_cli").resolve()
-    kernels = {p for p in pkg.rglob("*.py") if "cache=True)" in p.read_text()}
-    assert kernels >= {pkg / "nominal.py", pkg / "trajectory.py", pkg / "plant" / "integrate.py"}
-    inlined = {pkg / "plant" / "params.py", pkg / "plant" / "state.py"}
+def sources(*packages):
+    return [f for name in packages for f in sorted((PKG / name).glob("*.py"))]
+
+
+def test_a_kernel_depends_on_its_own_package_and_the_packages_it_calls():
+    # a plant kernel on the plant's sources only; a trajectory kernel on the trajectory's; a
+    # nominal kernel (eq. 31 steps the plant and evaluates Z_nom) on all three
+    for source in ("plant/integrate.py", "plant/aerosonde.py", "plant/linearize.py"):
+        assert cache.kernel_sources(fake_kernel("x", source)) == sources("plant")
+    assert cache.kernel_sources(fake_kernel("x", "trajectory/path.py")) == sources("trajectory")
+    nominal = cache.kernel_sources(fake_kernel("x", "nominal/kernels.py"))
+    assert nominal == sources("nominal", "plant", "trajectory")
+    assert set(nominal) == set(cache.compiled_sources())
+    # so an edit of the nominal or trajectory package leaves the plant's fingerprint alone
+    assert not set(sources("nominal", "trajectory")) & set(sources("plant"))
+    # a kernel outside the listed packages is an error, not a silently unguarded cache
+    with pytest.raises(ValueError, match="KERNEL_PACKAGES"):
+        cache.kernel_sources(fake_kernel("x", "disturbances.py"))
+
+
+def test_every_module_with_cached_kernels_is_guarded():
+    # every module that defines a cached kernel is in a package of KERNEL_PACKAGES, calls the
+    # guard at import, and so do the packages whose kernels its kernels call
+    kernels = {p for p in PKG.rglob("*.py") if "cache=True)" in p.read_text()}
+    assert kernels >= {PKG / "nominal" / "kernels.py", PKG / "trajectory" / "path.py",
+                       PKG / "plant" / "integrate.py"}  # fmt: skip
+    for path in kernels:
+        assert path.parent.name in cache.KERNEL_PACKAGES, path
+        assert "drop_stale_kernels(" in path.read_text(), path
+    inlined = {PKG / "plant" / "params.py", PKG / "plant" / "state.py"}
     assert kernels | inlined <= set(cache.compiled_sources())
+    nominal = (PKG / "nominal" / "kernels.py").read_text()
+    assert "from ..plant import integrate" in nominal and "from ..trajectory.path import" in nominal
+    assert set(cache.KERNEL_PACKAGES["nominal"]) == {"plant", "trajectory"}
+
+
+def test_the_fingerprint_changes_with_any_file(tmp_path):
     files = [tmp_path / "a.py", tmp_path / "b.py"]
     for f in files:
         f.write_text("x = 1\n")
@@ -45,30 +71,33 @@ def test_the_fingerprint_covers_the_plant_the_trajectory_and_the_nominal_control
     assert cache.code_fingerprint(files) != before
 
 
+@pytest.mark.parametrize("home", ["nominal/kernels.py", "plant/integrate.py"])
 @pytest.mark.parametrize(
     ("stamp", "dropped"),
     [("old-code", True), (None, True), ("current", False)],  # current: the present fingerprint
 )
 def test_stale_cache_files_of_msev_kernels_are_deleted_and_the_stamp_renewed(
-    tmp_path, monkeypatch, stamp, dropped
+    tmp_path, monkeypatch, home, stamp, dropped
 ):
     monkeypatch.setattr(cache, "_checked", set())
-    ours = ["integrate.step-202.py311.nbi", "integrate.step-202.py311.1.nbc",
-            "nominal.predict-216.py311.nbi"]  # fmt: skip
-    theirs = ["otherpkg.f-1.py311.nbi", "integrate.py"]
+    kernel = fake_kernel(tmp_path, home)
+    module = Path(home).stem
+    ours = [f"{module}.step-202.py311.nbi", f"{module}.step-202.py311.1.nbc",
+            f"{module}.predict-216.py311.nbi"]  # fmt: skip
+    theirs = ["otherpkg.f-1.py311.nbi", f"{module}.py"]
     for name in ours + theirs:
         (tmp_path / name).write_text("x")
-    fingerprint = cache.code_fingerprint(cache.kernel_sources(fake_kernel(tmp_path)))
+    fingerprint = cache.code_fingerprint(cache.kernel_sources(kernel))
     if stamp is not None:
         (tmp_path / cache.STAMP_NAME).write_text(fingerprint if stamp == "current" else stamp)
-    assert cache.drop_stale_kernels(fake_kernel(tmp_path)) is dropped
+    assert cache.drop_stale_kernels(kernel) is dropped
     left = {p.name for p in tmp_path.iterdir()} - {cache.STAMP_NAME}
     assert left == (set(theirs) if dropped else set(ours + theirs))
     assert (tmp_path / cache.STAMP_NAME).read_text() == fingerprint
     for name in ours:  # once per process and directory
         (tmp_path / name).write_text("x")
     (tmp_path / cache.STAMP_NAME).write_text("old-code")
-    assert cache.drop_stale_kernels(fake_kernel(tmp_path)) is False
+    assert cache.drop_stale_kernels(kernel) is False
 
 
 DERIVATIVES = """
