@@ -15,13 +15,9 @@ Run: ``make bench`` or ``.venv/bin/python bench/bench_nominal.py``.
 import os
 import sys
 import time
-from importlib import resources
 
-import yaml
-
-from msev_cli import nominal
+from msev_cli import nominal, trajectory
 from msev_cli.plant import load
-from msev_cli.trajectory import Trajectory
 
 T = 0.5
 REPEAT = 3
@@ -43,8 +39,7 @@ def timed(fn, repeat):
 def main():
     t0 = time.perf_counter()
     aircraft = load("aerosonde")
-    text = (resources.files("msev_cli.conf") / "trajectory" / "paper.yaml").read_text()
-    traj = Trajectory.from_config(yaml.safe_load(text))
+    traj = trajectory.load("paper")
     K = traj.samples
     nominal.compute_nominal(aircraft, traj, T, 5, 4)  # load or build the compiled kernels
     print(f"setup (imports, plant, kernels from the numba cache): {time.perf_counter() - t0:.2f} s")

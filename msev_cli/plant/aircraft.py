@@ -23,7 +23,9 @@ from . import aircraft_config as _config
 from .linearize import airframe_jacobians, closed_loop_jacobians, discretize
 from .params import SATURATION, THROTTLE_REF, G
 from .state import DA, DE, DR, N_INPUTS, N_STATES, PHI, THETA, U, V, W
-from .trim import TrimResult, trim
+from .trim import trim
+
+__all__ = ["Aircraft", "ForcesMoments"]
 
 
 def _substeps(T, dt_sub):
@@ -422,6 +424,3 @@ class Aircraft:
     def discretize(A, B, T):
         """Exact zero-order-hold discretisation (see :func:`msev_cli.plant.linearize.discretize`)."""
         return discretize(A, B, T)
-
-
-__all__ = ["Aircraft", "ForcesMoments", "TrimResult"]

@@ -15,6 +15,8 @@ from numba import njit
 from ..cache import drop_stale_kernels
 from .state import PHI, PSI, THETA, P, Q, R, U, V, W, X, Y, Z
 
+__all__ = ["ground_velocity", "inertia_coefficients", "navigation", "rigid_body_derivatives"]
+
 
 @njit(cache=True)
 def inertia_coefficients(jx, jy, jz, jxz):

@@ -29,6 +29,15 @@ import numpy as np
 
 from .state import DE, Z
 
+__all__ = [
+    "DEFAULT_RESIDUE_TOL",
+    "DEFAULT_ZERO_TOL",
+    "armax_poles",
+    "armax_time_constant",
+    "dominant_time_constant_continuous",
+    "longitudinal_modes",
+]
+
 #: |lambda| below this [rad/s] is an integrator. An estimated ARMAX model of Z never puts its
 #: altitude integrator exactly at z = 1 (measured on the default experiment: 0.99 < z < 1.008,
 #: i.e. |lambda| up to 0.016 rad/s), so the tolerance is 0.02 rad/s: time constants above 50 s
