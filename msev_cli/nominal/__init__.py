@@ -12,23 +12,22 @@ again at k+1 from there, warm-started from the solution at k.
 Prediction
     The hot loop, "integrate N samples from x with δE held, return the squared deflection", is the
     compiled :func:`~msev_cli.nominal.kernels.deflection_cost`, which calls the plant's compiled
-    :func:`~msev_cli.plant.integrate.step` with
-    ``n_sub`` RK4 substeps per period (``nominal.n_sub``, default 20, h = 25 ms at T = 0.5 s;
-    ``null`` uses the plant's own). A candidate whose prediction leaves the plant's domain (stall,
-    minimum airspeed, NaN) costs :data:`~msev_cli.nominal.kernels.PENALTY`.
+    :func:`~msev_cli.plant.integrate.step` with ``n_sub`` RK4 substeps per period
+    (``nominal.n_sub``, default 20, h = 25 ms at T = 0.5 s; ``null`` uses the plant's own). A
+    candidate whose prediction leaves the plant's domain (stall, minimum airspeed, NaN) costs
+    :data:`~msev_cli.nominal.kernels.PENALTY`.
 Search
     ``method="bounded"`` (default): Brent's bounded minimisation, SciPy's
     ``minimize_scalar(method="bounded")`` (:func:`~msev_cli.nominal.search.fminbound`) on the
-    compiled cost, over a window
-    of half-width ``window`` around the previous sample's solution; if the optimum lands on an
-    edge of the window that is not a bound, again over the full bounds. ``method="secant"``:
-    :func:`~msev_cli.nominal.kernels.secant_search`, a compiled bounded secant iteration on the
-    signed deflection from the
-    previous solution and slope, with ``bounded`` as its fallback. ``method="nelder-mead"`` (the
-    paper's choice): :func:`scipy.optimize.minimize` with ``method="Nelder-Mead"`` and bounds, from
-    the previous solution with an initial simplex of width ``simplex_step``. Every method ends
-    with the same check: a solution within ``snap`` of a bound is compared with the bound itself
-    and replaced by it if no worse, so that "on a bound" is exact.
+    compiled cost, over a window of half-width ``window`` around the previous sample's solution;
+    if the optimum lands on an edge of the window that is not a bound, again over the full
+    bounds. ``method="secant"``: :func:`~msev_cli.nominal.kernels.secant_search`, a compiled
+    bounded secant iteration on the signed deflection from the previous solution and slope, with
+    ``bounded`` as its fallback. ``method="nelder-mead"`` (the paper's choice):
+    :func:`scipy.optimize.minimize` with ``method="Nelder-Mead"`` and bounds, from the previous
+    solution with an initial simplex of width ``simplex_step``. Every method ends with the same
+    check: a solution within ``snap`` of a bound is compared with the bound itself and replaced
+    by it if no worse, so that "on a bound" is exact.
 Infeasibility
     Runs of at least ``infeasible_run`` consecutive samples whose optimum sits on a bound or is
     limited by the plant's domain become warnings (``status="infeasible"``), or an error with
