@@ -72,3 +72,12 @@ def synthetic_sweep():
     from .synthetic_logs import sweep_logs
 
     return sweep_logs
+
+
+@pytest.fixture(scope="session")
+def aerosonde():
+    """The default aircraft model, ``msev_cli.plant.load("aerosonde")``, built once per session
+    (per worker): tests must not change it."""
+    from msev_cli.plant import load
+
+    return load("aerosonde")

@@ -57,7 +57,7 @@ def validate(cfg: Mapping) -> dict:
     T = cfg["T"]
     out = {"plant": validate_plant(cfg["plant"], T=T)}
     truth = truth_section(cfg.get("truth"), out["plant"])
-    out["truth"] = None if truth is None else validate_plant(truth, T=T)
+    out["truth"] = None if truth is None else validate_aircraft(truth, T=T, key="truth")
     out["trajectory"] = validate_trajectory(as_mapping("trajectory", cfg.get("trajectory")))
     out["nominal"] = validate_nominal(as_mapping("nominal", cfg.get("nominal")))
     out["disturbance"] = disturbances.validate(as_mapping("disturbance", cfg.get("disturbance")))
@@ -245,7 +245,7 @@ class AircraftLoopPlant(LoopPlant):
             # the filters are scaled with the airspeed: body velocity relative to the last gust
             air = x[:3] - (self._gust[k - 1] if k else 0.0)
             self._gust[k] = self._turb.step(float(np.linalg.norm(air)), float(-x[st.Z]))
-        self._x[k + 1] = self.aircraft.step(x, u, self.T, t=k * self.T, wind=self._gust[k])
+        self._x[k + 1] = self.aircraft.step(k * self.T, x, u, wind=self._gust[k], T=self.T)
         self._u[k] = u
         return float(u[st.DE] - self.nominal.u[k, st.DE])
 
