@@ -106,7 +106,9 @@ def _config_problems(old, new, prefix=""):
 def compare(before, after):
     """Differences between the log trees ``before`` and ``after``: (problems, notes)."""
     problems, notes = [], set()
-    old_logs = sorted(p.relative_to(before) for p in before.rglob("log.h5") if "cache" not in p.parts)
+    old_logs = sorted(
+        p.relative_to(before) for p in before.rglob("log.h5") if "cache" not in p.parts
+    )
     new_logs = sorted(p.relative_to(after) for p in after.rglob("log.h5") if "cache" not in p.parts)
     if old_logs != new_logs:
         problems.append(f"different logs: {old_logs} vs {new_logs}")
@@ -116,7 +118,9 @@ def compare(before, after):
         (od, oa), (nd, na) = _items(before / rel), _items(after / rel)
         for name in sorted(set(od) | set(nd)):
             if name not in od or name not in nd:
-                problems.append(f"{rel}: dataset /{name} only {'after' if name in nd else 'before'}")
+                problems.append(
+                    f"{rel}: dataset /{name} only {'after' if name in nd else 'before'}"
+                )
             elif name == "config":
                 old = yaml.safe_load(od[name].decode())
                 new = yaml.safe_load(nd[name].decode())
@@ -172,7 +176,9 @@ def main(argv=None):
         print(f"note: {note}")
     for problem in problems:
         print(f"DIFFERS: {problem}")
-    print(f"{count} logs compared: {'identical' if not problems else f'{len(problems)} differences'}")
+    print(
+        f"{count} logs compared: {'identical' if not problems else f'{len(problems)} differences'}"
+    )
     return 1 if problems else 0
 
 

@@ -88,8 +88,11 @@ def _claims(calm, gusty, nmp, nmp_prototype):
     both = bool(np.all(a < o) and np.all(f < o))
     yield "both < open loop", both, f"open loop mean {np.nanmean(o):.1f} m, in every seed: {both}"
     med = float(np.nanmedian(calm["adaptive"]["agreement"]))
-    yield ("time constants agree", med < TC_LOG_RATIO,
-           f"median |ln(tau_ARMAX/tau_lin)| = {med:.3f} (need < ln 2 = {TC_LOG_RATIO:.3f})")
+    yield (
+        "time constants agree",
+        med < TC_LOG_RATIO,
+        f"median |ln(tau_ARMAX/tau_lin)| = {med:.3f} (need < ln 2 = {TC_LOG_RATIO:.3f})",
+    )
     ga = gusty["adaptive"]["rms"]
     bounded = all(s == "complete" for s in gusty["adaptive"]["status"])
     factor = float(np.mean(ga) / np.mean(a))
@@ -120,11 +123,17 @@ def _claims(calm, gusty, nmp, nmp_prototype):
     yield ("NMP: MSEV (W not H'H) completes with a bounded input", ok,
            f"failed in {failed(nmp['adaptive'])}/{n} seeds; RMS input over the second half "
            f"at most {np.nanmax(late):.3g} (need <= {NMP_INPUT_RMS:g})")  # fmt: skip
-    yield ("NMP: LQG completes", failed(nmp["lqg"]) == 0,
-           f"failed in {failed(nmp['lqg'])}/{n} seeds")
+    yield (
+        "NMP: LQG completes",
+        failed(nmp["lqg"]) == 0,
+        f"failed in {failed(nmp['lqg'])}/{n} seeds",
+    )
     proto = failed(nmp_prototype["gmv"])
-    yield ("NMP: GMV with the prototype's lambda = 0.1 diverges", proto == n,
-           f"failed in {proto}/{n} seeds (lambda = 0.1 is above this plant's limit 0.0265)")
+    yield (
+        "NMP: GMV with the prototype's lambda = 0.1 diverges",
+        proto == n,
+        f"failed in {proto}/{n} seeds (lambda = 0.1 is above this plant's limit 0.0265)",
+    )
 
 
 def results(seeds=HELD_OUT, progress=False):

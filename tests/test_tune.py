@@ -18,7 +18,10 @@ def test_search_values_map_to_the_case_settings(compose):
     assert values["w"] == 1.0 and values["U"] == 0.5 and values["c"] == 0.0
     assert values["du_max"] == tune.SPACES["msev"]["du_max"][2]  # no bound: the widest
     assert tune.overrides_of("lqg", {"w": 0.04, "U": 25.0, "c": 0.5, "du_max": 0.1}) == {
-        "du_max": 0.1, "W": 0.04, "U": 25.0, "S": 0.5
+        "du_max": 0.1,
+        "W": 0.04,
+        "U": 25.0,
+        "S": 0.5,
     }  # s = c sqrt(w U) = 0.5 * 1
     assert "lam" not in tune.default_params("mv", cfg)  # MV has lambda = 0, nothing but the bound
     with pytest.raises(Exception, match="nothing to tune"):
@@ -41,7 +44,8 @@ def test_tuning_starts_from_the_default_improves_on_it_and_resumes(compose, tmp_
     study = optuna.load_study(study_name="pid", storage=storage)
     first = min(study.trials, key=lambda t: t.number)
     assert first.user_attrs["default"] and first.params == pytest.approx(
-        tune.default_params("pid", cfg))
+        tune.default_params("pid", cfg)
+    )
     # the default trial's objective is the mean over the training seeds of the default settings
     assert result["default"] == pytest.approx(np.mean(
         tune.evaluate("pid", cfg, first.params, seeds=[0, 1])), rel=1e-12)  # fmt: skip
