@@ -126,7 +126,8 @@ def load_runs(path) -> list:
 
 def _clean(out_dir):
     """Remove the files an earlier report wrote into ``out_dir`` (and nothing else)."""
-    patterns = [f"{p}.{ext}" for p in ("fig[0-9][0-9]_*", "sweep_*") for ext in FORMATS]
+    patterns = [f"{p}.{ext}" for p in ("fig[0-9][0-9]_*", "sweep_*", "comparison_*")
+                for ext in FORMATS]  # fmt: skip
     patterns.append(INDEX_NAME)
     victims = [f for pattern in patterns for f in out_dir.glob(pattern)]
     tables = out_dir / TABLES_DIR
@@ -220,6 +221,7 @@ def report(path, out=None, formats=("png",), stream=None) -> int:
 
     import pandas as pd
 
+    from .comparison import comparable, comparison_table, distribution_figure, traces_figure
     from .figures import FIGURES, select
     from .page import FigureEntry, write_index
     from .sweep_aggregation import pivots, summary_table
@@ -270,7 +272,28 @@ def report(path, out=None, formats=("png",), stream=None) -> int:
                 notes=["Student-t interval of the mean; failed cases are left out."],
             )  # fmt: skip
 
+    compare = comparable(runs, jobs)
+    if compare:
+        numeric, display = comparison_table(runs)
+        tables.add(
+            "comparison", "Controllers compared: mean ± 95 % CI over the seeds", numeric,
+            display=display,
+            notes=["Failed cases are counted, not averaged. du_clip_pct: percent of the steps "
+                   "whose correction was clipped at controller.du_max. step_us: the controller's "
+                   "wall time per step (estimator included), in microseconds."],
+        )  # fmt: skip
+
     figures, skipped = [], []
+    if compare:
+        units = _units(logs)
+        for name, title, draw in (
+            ("comparison_rms_distribution", "RMS tracking error per controller over the seeds",
+             distribution_figure),
+            ("comparison_traces", "Tracking error of every controller on one seed",
+             traces_figure),
+        ):  # fmt: skip
+            files = _save(draw(runs, units), out_dir, name, formats)
+            figures.append(FigureEntry(name, title, files, "all runs", None, "comparison"))
     for spec in FIGURES:
         tag = f"fig{spec.number:02d}"
         log = select(spec, logs)

@@ -21,6 +21,7 @@ METRICS = {
     "max_tracking_error": ("maximum |tracking error|", "output"),
     "rms_correction": ("RMS input correction", "input"),
     "saturation_pct": ("saturation", "%"),
+    "du_clip_pct": ("Δu clipped at du_max", "%"),
     "time_constant_agreement": ("time-constant agreement, median |ln(τ_ARMAX/τ_lin)|", "1"),
 }
 
@@ -86,7 +87,7 @@ def _number(value) -> float:
 def case_metric_values(log, name) -> dict:
     """The metrics of case ``name``, keyed as :data:`METRICS`: those stored under
     ``/metrics/<name>`` (saturation as a percentage), computed from the case's arrays when the log
-    has none; NaN for a metric the case has not (the time-constant agreement of a model-free
+    has none, and the percentage of steps whose Δu was clipped (from ``events_du_clips``); NaN for a metric the case has not (the time-constant agreement of a model-free
     case)."""
     stored = {k: _number(v) for k, v in log.group(f"metrics/{name}").items()}
     case = log.case(name)
@@ -98,5 +99,17 @@ def case_metric_values(log, name) -> dict:
         "max_tracking_error": stored.get("max_tracking_error", float("nan")),
         "rms_correction": stored.get("rms_correction", float("nan")),
         "saturation_pct": 100.0 * stored.get("saturation_fraction", float("nan")),
+        "du_clip_pct": _clip_pct(log, name, case),
         "time_constant_agreement": _time_constant_agreement(log, name),
     }
+
+
+def _clip_pct(log, name, case) -> float:
+    """Percent of the steps run at which Δu was clipped at ``controller.du_max`` (the case's
+    ``events_du_clips`` over its finite tracking-error samples); NaN when the log has no count."""
+    clips = log.group_attrs.get(f"cases/{name}", {}).get("events_du_clips")
+    error = case.get("tracking_error")
+    if clips is None or error is None:
+        return float("nan")
+    steps = int(np.isfinite(np.asarray(error, dtype=float)).sum())
+    return 100.0 * float(clips) / steps if steps else float("nan")

@@ -165,7 +165,8 @@ def write_index(out_dir, root, runs, figures, skipped, tables) -> Path:
     """
     out_dir = Path(out_dir)
     paper = [f for f in figures if f.kind == "paper"]
-    sweep = [f for f in figures if f.kind != "paper"]
+    comparison = [f for f in figures if f.kind == "comparison"]
+    sweep = [f for f in figures if f.kind not in ("paper", "comparison")]
     problems = [r for r in runs if r.status != "complete"]
     body = [f"<h1>msev report: <code>{_e(root)}</code></h1>"]
     body.append(
@@ -174,6 +175,8 @@ def write_index(out_dir, root, runs, figures, skipped, tables) -> Path:
     )
     body.append('<p id="image-check">Checking images…</p>')
     toc = ['<a href="#figures">Figures</a>']
+    if comparison:
+        toc.insert(0, '<a href="#comparison">Controllers compared</a>')
     if sweep:
         toc.append('<a href="#sweep">Sweep figures</a>')
     toc += ['<a href="#tables">Tables</a>', '<a href="#runs">Runs</a>']
@@ -186,6 +189,9 @@ def write_index(out_dir, root, runs, figures, skipped, tables) -> Path:
             for r in problems
         ]
         body.append("</ul>")
+    if comparison:
+        body.append('<h2 id="comparison">Controllers compared</h2>')
+        body += [_figure(f) for f in comparison]
     body.append('<h2 id="figures">Figures of the paper</h2>')
     body += [_figure(f) for f in paper]
     if skipped:
