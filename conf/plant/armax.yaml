@@ -1,6 +1,8 @@
 # @package _global_
 # The known linear test plant A(q^-1) y = B(q^-1) u + D(q^-1) e, eq. (6).
 # Its true parameters are known, so the estimator and the MSEV law can be checked on it.
+defaults:
+  - override /controller: armax   # the test plants' own weights (controller=... still wins)
 plant:
   kind: armax
   name: armax

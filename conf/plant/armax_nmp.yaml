@@ -4,6 +4,8 @@
 #   A = (1 - q^-1)(1 - 0.7 q^-1),  B = q^-1 (0.9 + q^-1),  D = 1 - 0.7 q^-1,  unit innovations.
 # B' = 0.9 + q^-1 has its zero at -1.11, outside the unit circle: minimum variance makes the input
 # diverge (closed-loop spectral radius 1.111), GMV needs a large enough lambda, LQG does not care.
+defaults:
+  - override /controller: armax   # the test plants' own weights (controller=... still wins)
 plant:
   kind: armax
   name: armax_nmp
