@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 JOBS ?= 2
 
-.PHONY: setup test lint format bench paper check-claims clean
+.PHONY: setup test lint format bench paper compare check-claims clean
 
 setup:  ## create .venv and install msev with its development extras, pinned
 	$(PY) -m venv $(VENV)
@@ -39,3 +39,8 @@ paper:  ## the runs of the paper's figures 3-17 (conf/experiment/paper.yaml) int
 
 check-claims:  ## the paper's claims over 10 seeds, with the thresholds of docs/model.md
 	$(BIN)/python -m msev_cli.claims --seeds 10
+
+compare:  ## every controller, tuned, on the held-out seeds 100-119 (conf/experiment/compare.yaml), and its report
+	$(BIN)/msev run -m +experiment=compare hydra/launcher=joblib; rc=$$?; \
+	MPLBACKEND=Agg $(BIN)/msev report runs/compare || exit 1; \
+	exit $$rc

@@ -16,9 +16,10 @@ the non-minimum-phase test plant ``plant=armax_nmp``, and checks:
 5. **Cost** (the introduction: MSEV is LQG's analogue "at a much lower computational cost"): the
    LQG/MSEV ratio of the controller's wall time per step (``step_seconds``, estimator included)
    of the adaptive cases is at least :data:`COST_RATIO`.
-6. **"Some performance loss"** against LQG: the mean RMS tracking error of ``lqg`` is at most that
-   of ``adaptive`` (MSEV loses, it does not win), and MSEV's loss is below :data:`LOSS_LIMIT`
-   (relative: "some", not "much").
+6. **"Some performance loss"** against LQG: MSEV's loss, the relative excess of the adaptive
+   case's RMS tracking error over the ``lqg`` case's, seed by seed, is positive with its whole 95 %
+   confidence interval (Student t over the seeds) above 0, and its mean is below
+   :data:`LOSS_LIMIT` ("some", not "much").
 7. **Non-minimum phase** (the introduction: GMV self-tuners need a stable inverse), on
    ``plant=armax_nmp`` over the same seeds: MV diverges in every seed, and so does GMV with
    λ = :data:`NMP_SMALL_LAMBDA` (below the known-parameter stability limit λ = 0.0265 of this
@@ -79,6 +80,14 @@ def measure(seeds, overrides=(), progress=False):
             for name, row in out.items()}  # fmt: skip
 
 
+def _ci95(values):
+    """Half-width of the Student-t 95 % confidence interval of the mean."""
+    from scipy import stats
+
+    values = np.asarray(values, dtype=float)
+    return float(stats.t.ppf(0.975, values.size - 1) * values.std(ddof=1) / np.sqrt(values.size))
+
+
 def _claims(calm, gusty, nmp, nmp_prototype):
     a, f, o = (calm[c]["rms"] for c in ("adaptive", "fixed", "open_loop"))
     frac, gain = float(np.mean(a < f)), float(1 - np.mean(a) / np.mean(f))
@@ -105,11 +114,13 @@ def _claims(calm, gusty, nmp, nmp_prototype):
            f"{np.mean(calm['adaptive']['step_seconds']) * 1e6:.0f} us, LQG "
            f"{np.mean(calm['lqg']['step_seconds']) * 1e6:.0f} us")  # fmt: skip
     lq = calm["lqg"]["rms"]
-    loss = float(np.mean(a) / np.mean(lq) - 1)
-    yield ("some performance loss against LQG", 0.0 <= loss < LOSS_LIMIT,
-           f"MSEV mean {np.mean(a):.3g} m against LQG {np.mean(lq):.3g} m: MSEV {loss:+.0%} "
-           f"(need 0 <= loss < {LOSS_LIMIT:.0%}); LQG failed in "
-           f"{sum(s != 'complete' for s in calm['lqg']['status'])} seeds")  # fmt: skip
+    paired = a / lq - 1.0  # MSEV's loss against LQG, seed by seed
+    loss, half = float(np.mean(paired)), _ci95(paired)
+    yield ("some performance loss against LQG", loss - half > 0.0 and loss < LOSS_LIMIT,
+           f"MSEV mean {np.mean(a):.3g} m against LQG {np.mean(lq):.3g} m: MSEV's loss "
+           f"{loss:+.1%} ± {half:.1%} (95 % CI over the seeds; need the whole CI above 0 and "
+           f"the loss below {LOSS_LIMIT:.0%}); LQG lower in {np.mean(lq < a):.0%} of the seeds, "
+           f"failed in {sum(s != 'complete' for s in calm['lqg']['status'])}")  # fmt: skip
 
     def failed(row):
         return sum(s != "complete" for s in row["status"])

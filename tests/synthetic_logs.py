@@ -197,7 +197,8 @@ def aircraft_log(
             saturated = np.abs(u_nom[:, 1] + du) > 0.06
             for key, value in case_metrics(e, du, saturated).items():
                 data[f"metrics/{case}/{key}"] = np.float64(value)
-        gattrs[f"cases/{case}"] = {"status": "complete", "failed_step": -1, "reason": ""}
+        gattrs[f"cases/{case}"] = {"status": "complete", "failed_step": -1, "reason": "",
+                                   "events_du_clips": 0}  # fmt: skip
     if overrides is None:
         overrides = [f"horizon={horizon}", f"model.order={order}"]
     config = aircraft_config(
@@ -236,7 +237,8 @@ def armax_log(
             data[f"cases/{case}/{key}"] = value if units is None else (value, units)
         for key, value in case_metrics(e, du).items():
             data[f"metrics/{case}/{key}"] = np.float64(value)
-        gattrs[f"cases/{case}"] = {"status": "complete", "failed_step": -1, "reason": ""}
+        gattrs[f"cases/{case}"] = {"status": "complete", "failed_step": -1, "reason": "",
+                                   "events_du_clips": 0}  # fmt: skip
     for case in model_free:
         rng = _rng("armax-model-free", case, order, seed, K)
         e = rng.normal(0, 1.5, K)
@@ -245,7 +247,8 @@ def armax_log(
             data[f"cases/{case}/{key}"] = (value, "1")
         for key, value in case_metrics(e, du).items():
             data[f"metrics/{case}/{key}"] = np.float64(value)
-        gattrs[f"cases/{case}"] = {"status": "complete", "failed_step": -1, "reason": ""}
+        gattrs[f"cases/{case}"] = {"status": "complete", "failed_step": -1, "reason": "",
+                                   "events_du_clips": 0}  # fmt: skip
     config = {
         "T": 1.0, "samples": K, "seed": seed, "horizon": 4, "cases": [*cases, *model_free],
         "plant": {"kind": "armax", "name": "armax"}, "model": {"order": order},

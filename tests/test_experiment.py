@@ -21,7 +21,13 @@ def test_default_run_is_the_paper_experiment():
     assert cfg["plant"]["name"] == "aerosonde" and cfg["trajectory"]["name"] == "paper"
     assert cfg["horizon"] == 4 and cfg["model"]["order"] == 4 and cfg["noise"]["var"] == 50.0
     assert cfg["cases"] == ["adaptive", "fixed", "open_loop"] and cfg["samples"] == 1200
-    assert cfg["controller"]["U"] == 10.0  # the tuned weights (controller=aerosonde)
+    # the tuned weights (controller=aerosonde): the preset's own keys are the adaptive case's,
+    # and every other case has its own (docs/tuning.md)
+    assert cfg["controller"]["U"] == 2840.0 and cfg["controller"]["du_max"] == 0.02537
+    assert set(cfg["controller"]["case_overrides"]) == {
+        "fixed", "lqg", "lqg_fixed", "gmv", "gmv_fixed", "mv", "pid"
+    }  # fmt: skip
+    assert cfg["controller"]["case_overrides"]["fixed"]["U"] == 138.4
     paper = config("controller=paper")["controller"]
     assert (paper["W"], paper["S"], paper["U"]) == ([0.01, 0, 0, 0], [0.02] * 4, 1000.0)
 
@@ -70,7 +76,21 @@ def test_paper_weights_keep_the_ordering_adaptive_fixed_open_loop(cache):
         assert rms["adaptive"] < rms["fixed"] < rms["open_loop"], rms
 
 
+#: The claims that do not hold here, measured (docs/model.md): GMV with the prototype's
+#: lambda = 0.1 is stable on Example A (its known-parameter stability limit is 0.0265), so it does
+#: not diverge; and tuned MSEV and tuned LQG track equally well (MSEV's loss is +2 % on the training
+#: seeds, -0.5 % on the held-out ones, its confidence interval across 0).
+NOT_HOLDING = {
+    "NMP: GMV with the prototype's lambda = 0.1 diverges",
+    "some performance loss against LQG",
+}
+
+
 @pytest.mark.slow
-def test_the_paper_claims_hold_over_ten_seeds(capsys):
-    # thresholds: msev_cli/claims.py and docs/model.md
-    assert claims.check(range(10)), capsys.readouterr().out
+def test_the_paper_claims_over_ten_held_out_seeds():
+    # thresholds: msev_cli/claims.py and docs/model.md; the seeds 100-109 are not tuning's 0-4
+    found = claims.results(claims.HELD_OUT)
+    text = "\n".join(f"{name}: {ok}: {detail}" for name, ok, detail in found)
+    assert len(found) == 11, text
+    for name, ok, _ in found:
+        assert ok == (name not in NOT_HOLDING), text

@@ -36,7 +36,7 @@ DRAWN = ["03", "04", "06", "08", *[f"{k}" for k in range(9, 18)]]
 SKIPPED = ["05", "07"]
 SWEEP_METRICS = [
     "rms_tracking_error", "max_tracking_error", "rms_correction", "saturation_pct",
-    "time_constant_agreement",
+    "du_clip_pct", "time_constant_agreement",
 ]  # fmt: skip
 
 
