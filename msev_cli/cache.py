@@ -72,15 +72,23 @@ _checked: set = set()
 #: its own call (and numba inlines): a plant kernel depends on the plant's sources only, a
 #: trajectory kernel on the trajectory's, a nominal kernel (the objective of eq. (31) calls
 #: ``plant.integrate.step`` and ``trajectory.path.z_nom_eval``) on all three.
-KERNEL_PACKAGES = {"plant": (), "trajectory": (), "nominal": ("plant", "trajectory")}
+KERNEL_PACKAGES = {
+    "plant": (),
+    "trajectory": (),
+    "nominal": ("plant", "trajectory"),
+    "estimation.py": (),  # top-level modules with kernels of their own only
+    "innovations.py": (),
+}
 
 
 def compiled_sources(packages=None) -> list[Path]:
     """The source files of msev's compiled kernels and of the code they inline: every ``*.py`` of
-    the packages of :data:`KERNEL_PACKAGES` (or only of ``packages``), package by package."""
+    the packages of :data:`KERNEL_PACKAGES` (or only of ``packages``), package by package, and
+    the top-level modules it lists."""
     root = Path(__file__).resolve().parent
     names = KERNEL_PACKAGES if packages is None else packages
-    return [f for name in names for f in sorted((root / name).glob("*.py"))]
+    return [f for name in names
+            for f in ([root / name] if name.endswith(".py") else sorted((root / name).glob("*.py")))]  # fmt: skip
 
 
 def kernel_sources(kernel) -> list[Path]:
@@ -93,7 +101,9 @@ def kernel_sources(kernel) -> list[Path]:
         The kernel is defined outside the packages of :data:`KERNEL_PACKAGES`: list its package
         there, with the packages it calls, so that the guard covers it.
     """
-    home = Path(kernel.py_func.__code__.co_filename).resolve().parent.name
+    source = Path(kernel.py_func.__code__.co_filename).resolve()
+    top = source.parent == Path(__file__).resolve().parent
+    home = source.name if top else source.parent.name
     if home not in KERNEL_PACKAGES:
         raise ValueError(
             f"compiled kernel {kernel.py_func.__qualname__!r} is in msev_cli/{home}, which "

@@ -20,13 +20,94 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
+from .cache import drop_stale_kernels
 
+
+@numba.njit(cache=True)
 def _push(history, value):
     """Shift a history [v(k-1), ..., v(k-n)] by one step and put ``value`` first."""
-    history[1:] = history[:-1]  # numpy buffers overlapping slices
+    for i in range(history.size - 1, 0, -1):
+        history[i] = history[i - 1]
     history[0] = value
+
+
+@numba.njit(cache=True)
+def _dot(a, b):
+    total = 0.0
+    for i in range(a.size):
+        total += a[i] * b[i]
+    return total
+
+
+@numba.njit(cache=True)
+def regressor(y_hist, u_hist, e_hist):
+    """Eq. (11), as corrected in ERRATA: Z(k) = [−y(k−1…k−n), u(k−1…k−n), ê(k−1…k−n)] from the
+    histories (compiled)."""
+    n = y_hist.size
+    z = np.empty(3 * n)
+    for i in range(n):
+        z[i] = -y_hist[i]
+        z[n + i] = u_hist[i]
+        z[2 * n + i] = e_hist[i]
+    return z
+
+
+@numba.njit(cache=True)
+def rels_update(theta, P, y_hist, u_hist, e_hist, y, adapt, forgetting, posterior, max_trace,
+                reset_trace, p0, events):  # fmt: skip
+    """Eq. (12a)-(12d): one pseudolinear-regression step on the new output y(k), in place (compiled).
+
+    With the regressor (11) as corrected, Z(k) = [−y(k−1…k−n), u(k−1…k−n), ê(k−1…k−n)]:
+    ε(k) = y(k) − Z(k)ᵀΘ̂(k−1) (12b); G(k) = T Z/(λ + ZᵀT Z) (12c); Θ̂(k) = Θ̂(k−1) + G ε (12a);
+    T(k) = (T − T Z ZᵀT/(λ + ZᵀT Z))/λ (12d), symmetrised, with the forgetting factor λ (1 in the
+    paper). Then the safeguards (off when ≤ 0): T(k) rescaled to the trace ``max_trace`` when its
+    trace exceeds it (``events[0]``), reset to p0·I when it falls below ``reset_trace``
+    (``events[1]``). The residual ê(k) that later regressors use is ε(k) (``posterior`` false) or
+    y(k) − Z(k)ᵀΘ̂(k) (true). ``adapt`` false holds Θ̂ and T. The histories shift by one step.
+
+    Returns
+    -------
+    float
+        ε(k).
+    """
+    z = regressor(y_hist, u_hist, e_hist)
+    eps = y - _dot(z, theta)  # (12b)
+    if adapt:
+        m = z.size
+        pz = np.zeros(m)
+        for i in range(m):
+            for j in range(m):
+                pz[i] += P[i, j] * z[j]
+        denom = forgetting + _dot(z, pz)
+        for i in range(m):
+            theta[i] += pz[i] / denom * eps  # (12a) with the gain (12c)
+        for i in range(m):
+            for j in range(m):
+                P[i, j] = (P[i, j] - pz[i] * pz[j] / denom) / forgetting  # (12d)
+        trace = 0.0
+        for i in range(m):
+            for j in range(i + 1, m):
+                v = 0.5 * (P[i, j] + P[j, i])
+                P[i, j] = v
+                P[j, i] = v
+            trace += P[i, i]
+        if max_trace > 0.0 and trace > max_trace:
+            for i in range(m):
+                for j in range(m):
+                    P[i, j] *= max_trace / trace
+            events[0] += 1
+        if reset_trace > 0.0 and trace < reset_trace:
+            for i in range(m):
+                for j in range(m):
+                    P[i, j] = p0 if i == j else 0.0
+            events[1] += 1
+    resid = y - _dot(z, theta) if posterior else eps
+    _push(y_hist, y)
+    _push(e_hist, resid)
+    return eps
 
 
 @dataclass
@@ -80,45 +161,33 @@ class PseudoLinearRegression:
         self._y = np.zeros(n)  # y(k-1) ... y(k-n)
         self._u = np.zeros(n)  # u(k-1) ... u(k-n)
         self._e = np.zeros(n)  # ê(k-1) ... ê(k-n)
+        self._events = np.zeros(2, dtype=np.int64)  # trace clips, covariance resets
 
     def regressor(self) -> np.ndarray:
-        """Eq. (11), as corrected in ERRATA: the regression vector Z(k) from the stored history."""
-        return np.concatenate((-self._y, self._u, self._e))
+        """Eq. (11): the regression vector Z(k) from the stored history (:func:`regressor`)."""
+        return regressor(self._y, self._u, self._e)
 
     def update(self, y: float, adapt: bool = True) -> float:
-        """Eq. (12a)-(12d): one RELS step on the new output y(k); returns ε(k).
+        """Eq. (12a)-(12d): one RELS step on the new output y(k) (:func:`rels_update`); returns
+        ε(k).
 
         With ``adapt=False`` the estimate is held (a fixed-parameter model) and only the
         prediction error and residual are computed, so that the history stays consistent.
         """
-        z = self.regressor()
-        eps = float(y - z @ self.theta)  # (12b)
-        if adapt:
-            lam = self.forgetting
-            pz = self.P @ z
-            denom = lam + z @ pz
-            gain = pz / denom  # (12c), with forgetting
-            self.theta = self.theta + gain * eps  # (12a)
-            self.P = (self.P - np.outer(pz, pz) / denom) / lam  # (12d), with forgetting
-            self.P = 0.5 * (self.P + self.P.T)
-            self._guard_covariance()
-        resid = eps if self.residual == "prior" else float(y - z @ self.theta)
-        _push(self._y, y)
-        _push(self._e, resid)
+        off = -1.0
+        eps = rels_update(
+            self.theta, self.P, self._y, self._u, self._e, float(y), bool(adapt),
+            float(self.forgetting), self.residual == "posterior",
+            off if self.max_trace is None else float(self.max_trace),
+            off if self.reset_trace is None else float(self.reset_trace),
+            float(self.p0), self._events,
+        )  # fmt: skip
+        self.events.trace_clips, self.events.covariance_resets = (int(v) for v in self._events)
         return eps
 
     def record_input(self, u: float) -> None:
         """Store the input u(k) actually applied, for the regressors of later steps."""
-        _push(self._u, u)
-
-    def _guard_covariance(self) -> None:
-        trace = float(np.trace(self.P))
-        if self.max_trace is not None and trace > self.max_trace:
-            self.P *= self.max_trace / trace
-            self.events.trace_clips += 1
-        if self.reset_trace is not None and trace < self.reset_trace:
-            self.P = self.p0 * np.eye(3 * self.order)
-            self.events.covariance_resets += 1
+        _push(self._u, float(u))
 
 
 def estimate(y, u, order, **options):
@@ -150,3 +219,7 @@ def estimate(y, u, order, **options):
         theta[k] = est.theta
         est.record_input(u[k])
     return theta, eps
+
+
+# numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
+drop_stale_kernels(rels_update)

@@ -21,7 +21,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
+
+from .cache import drop_stale_kernels
 
 
 def split_theta(theta, order):
@@ -57,12 +60,50 @@ def observer_form(a, b, d):
     """
     n = max(len(a), len(b), len(d), 1)
     a, b, d = (_padded(v, n) for v in (a, b, d))
-    phi = np.zeros((n, n))
-    phi[:, 0] = -a
-    phi[: n - 1, 1:] = np.eye(n - 1)
+    phi, psi, gamma = np.empty((n, n)), np.empty(n), np.empty(n)
+    observer_form_into(a, b, d, phi, psi, gamma)
     h = np.zeros(n)
     h[0] = 1.0
-    return phi, b.copy(), d - a, h
+    return phi, psi, gamma, h
+
+
+@numba.njit(cache=True)
+def observer_form_into(a, b, d, phi, psi, gamma):
+    """Eqs. (5) and (8) into preallocated arrays, for coefficient vectors of one length n
+    (compiled): Φ with −a in its first column and I above a zero last row, Ψ = b, Γ = d − a."""
+    n = a.size
+    for i in range(n):
+        for j in range(n):
+            phi[i, j] = 0.0
+        phi[i, 0] = -a[i]
+        if i + 1 < n:
+            phi[i, i + 1] = 1.0
+        psi[i] = b[i]
+        gamma[i] = d[i] - a[i]
+
+
+@numba.njit(cache=True)
+def stable_within(coeffs, max_radius):
+    """Whether every root z of zⁿ + c₁zⁿ⁻¹ + … + cₙ lies strictly inside |z| < ``max_radius``
+    (compiled): the Schur–Cohn test (Jury's recursion) on the coefficients scaled to the unit
+    circle, cᵢ/rⁱ. Exact in exact arithmetic; it decides as the roots do except where a root lies
+    within round-off of the radius."""
+    n = coeffs.size
+    a = np.empty(n + 1)
+    a[0] = 1.0
+    scale = 1.0
+    for i in range(n):
+        scale /= max_radius
+        a[i + 1] = coeffs[i] * scale
+    for k in range(n, 0, -1):
+        reflection = a[k]
+        if not abs(reflection) < 1.0:
+            return False
+        denom = 1.0 - reflection * reflection
+        b = a.copy()
+        for i in range(k):
+            a[i] = (b[i] - reflection * b[k - i]) / denom
+    return True
 
 
 def stabilize_polynomial(coeffs, max_radius=0.99):
@@ -80,7 +121,7 @@ def stabilize_polynomial(coeffs, max_radius=0.99):
         Whether anything was changed.
     """
     coeffs = np.asarray(coeffs, dtype=float)
-    if coeffs.size == 0:
+    if coeffs.size == 0 or stable_within(coeffs, max_radius):  # the cheap exact test first
         return coeffs.copy(), False
     roots = np.roots(np.concatenate(([1.0], coeffs)))
     radius = np.abs(roots)
@@ -104,7 +145,25 @@ class StatePredictor:
         self.xhat = np.zeros(self.order)
 
     def advance(self, phi, psi, gamma, y, u):
-        """Propagate x̂(k) to x̂(k+1) with the model of step k, the output y(k) and input u(k)."""
-        innovation = y - self.xhat[0]
-        self.xhat = phi @ self.xhat + psi * u + gamma * innovation
+        """Propagate x̂(k) to x̂(k+1) with the model of step k, the output y(k) and input u(k)
+        (:func:`predict_state`)."""
+        self.xhat = predict_state(self.xhat, phi, psi, gamma, float(y), float(u))
         return self.xhat
+
+
+@numba.njit(cache=True)
+def predict_state(xhat, phi, psi, gamma, y, u):
+    """Eq. (4) as a predictor: x̂(k+1) = Φx̂(k) + Ψu(k) + Γ(y(k) − Hx̂(k)) (compiled)."""
+    n = xhat.size
+    innovation = y - xhat[0]
+    out = np.empty(n)
+    for i in range(n):
+        total = 0.0
+        for j in range(n):
+            total += phi[i, j] * xhat[j]
+        out[i] = total + psi[i] * u + gamma[i] * innovation
+    return out
+
+
+# numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
+drop_stale_kernels(predict_state)

@@ -38,7 +38,11 @@ def test_a_kernel_depends_on_its_own_package_and_the_packages_it_calls():
     assert cache.kernel_sources(fake_kernel("x", "trajectory/path.py")) == sources("trajectory")
     nominal = cache.kernel_sources(fake_kernel("x", "nominal/kernels.py"))
     assert nominal == sources("nominal", "plant", "trajectory")
-    assert set(nominal) == set(cache.compiled_sources())
+    # the estimator's and the predictor's kernels are self-contained: their own file only
+    for module in ("estimation.py", "innovations.py"):
+        assert cache.kernel_sources(fake_kernel("x", module)) == [PKG / module]
+    assert set(cache.compiled_sources()) == {*nominal, PKG / "estimation.py",
+                                             PKG / "innovations.py"}  # fmt: skip
     # so an edit of the nominal or trajectory package leaves the plant's fingerprint alone
     assert not set(sources("nominal", "trajectory")) & set(sources("plant"))
     # a kernel outside the listed packages is an error, not a silently unguarded cache
@@ -53,7 +57,8 @@ def test_every_module_with_cached_kernels_is_guarded():
     assert kernels >= {PKG / "nominal" / "kernels.py", PKG / "trajectory" / "path.py",
                        PKG / "plant" / "integrate.py"}  # fmt: skip
     for path in kernels:
-        assert path.parent.name in cache.KERNEL_PACKAGES, path
+        home = path.name if path.parent == PKG else path.parent.name
+        assert home in cache.KERNEL_PACKAGES, path
         assert "drop_stale_kernels(" in path.read_text(), path
     inlined = {PKG / "plant" / "params.py", PKG / "plant" / "state.py"}
     assert kernels | inlined <= set(cache.compiled_sources())

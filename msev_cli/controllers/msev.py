@@ -51,15 +51,19 @@ def msev_gain(phi, psi, W, S, U):
     """
     phi = np.asarray(phi, dtype=float)
     psi = np.asarray(psi, dtype=float)
-    single = psi.ndim == 1
+    W = np.asarray(W, dtype=float)
+    if psi.ndim == 1 and np.ndim(U) == 0:  # one input: the denominator is a scalar
+        S = np.asarray(S, dtype=float)
+        w_psi = W @ psi
+        denom = float(psi @ w_psi + U + 2.0 * (psi @ S))
+        return -(w_psi @ phi + S @ phi) / denom, denom
     psi2 = psi.reshape(len(psi), -1)
     s2 = np.asarray(S, dtype=float).reshape(psi2.shape)
     u2 = np.atleast_2d(np.asarray(U, dtype=float))
-    W = np.asarray(W, dtype=float)
     denom = psi2.T @ W @ psi2 + u2 + psi2.T @ s2 + s2.T @ psi2
     rhs = psi2.T @ W @ phi + s2.T @ phi
     gain = -np.linalg.solve(denom, rhs)
-    if single:
+    if psi.ndim == 1:
         return gain[0], float(denom[0, 0])
     return gain, denom
 

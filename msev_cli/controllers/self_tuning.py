@@ -22,9 +22,6 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ConfigError
-from ..estimation import PseudoLinearRegression
-from ..innovations import StatePredictor, observer_form, split_theta, stabilize_polynomial
-from ..plant.time_constants import armax_time_constant
 from ..validators import as_bool, as_choice, as_float, as_float_list, is_number
 from .base import Controller, Dataset
 
@@ -148,8 +145,14 @@ class SelfTuningController(Controller):
         self.order = int(order)
         self.adapt, self.feedback, self.project_d = adapt, feedback, project_d
         self.current = state_estimate == "current"
+        # the compiled kernels are loaded when a controller is built, not when a configuration
+        # is validated
+        from .. import innovations
+        from ..estimation import PseudoLinearRegression
+
+        self._innovations = innovations
         self.estimator = PseudoLinearRegression(self.order, theta0=theta0, **estimator)
-        self.predictor = StatePredictor(self.order)
+        self.predictor = innovations.StatePredictor(self.order)
         self._counts = {"d_projections": 0}
         self._last = None
         self._model_key = None  # the Θ that self._model was built from
@@ -166,11 +169,13 @@ class SelfTuningController(Controller):
         changes: (Φ, Ψ, Γ, gain, flags)."""
         key = theta.tobytes()
         if key != self._model_key:
-            a, b, d = split_theta(theta, self.order)
+            inn, n = self._innovations, self.order
+            a, b, d = theta[:n], theta[n : 2 * n], theta[2 * n :]
             projected = False
             if self.project_d:
-                d, projected = stabilize_polynomial(d)
-            phi, psi, gamma, _ = observer_form(a, b, d)
+                d, projected = inn.stabilize_polynomial(d)
+            phi, psi, gamma = np.empty((n, n)), np.empty(n), np.empty(n)
+            inn.observer_form_into(a, b, d, phi, psi, gamma)
             gain, flags = self.gain(phi, psi, gamma)
             flags = {"d_projections": projected, **flags}
             self._model, self._model_key = (phi, psi, gamma, gain, flags), key
@@ -198,6 +203,8 @@ class SelfTuningController(Controller):
         return {"theta": self.estimator.theta.copy(), "gain": gain, "xhat": xhat, "eps": eps}
 
     def finish(self, arrays, T):
+        from ..plant.time_constants import armax_time_constant
+
         return {"time_constant": armax_time_constant(arrays["theta"][:, : self.order], T)}
 
     def events(self):
