@@ -81,3 +81,9 @@ def aerosonde():
     from msev_cli.plant import load
 
     return load("aerosonde")
+
+
+@pytest.fixture(scope="session")
+def repo_root():
+    """The checkout's top directory."""
+    return REPO

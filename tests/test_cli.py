@@ -9,8 +9,6 @@ import pytest
 
 from msev_cli.log import read_log
 
-from .conftest import REPO, run_cli
-
 SMALL = ["plant=armax", "samples=50", "model.order=2"]
 
 
@@ -22,32 +20,32 @@ SMALL = ["plant=armax", "samples=50", "model.order=2"]
         (["report", "--help"], ["PATH", "--out", "example"]),
     ],
 )
-def test_help_says_what_the_command_does_and_shows_an_example(args, words):
-    proc = run_cli(*args)
+def test_help_says_what_the_command_does_and_shows_an_example(args, words, msev):
+    proc = msev(*args)
     assert proc.returncode == 0, proc.stderr
     for word in words:
         assert word in proc.stdout, word
 
 
-def test_run_writes_log_under_hydra_run_dir_and_report_prints_table(tmp_path):
-    proc = run_cli("run", *SMALL, "hydra.run.dir=one", cwd=tmp_path)
+def test_run_writes_log_under_hydra_run_dir_and_report_prints_table(tmp_path, msev):
+    proc = msev("run", *SMALL, "hydra.run.dir=one", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     log = read_log(tmp_path / "one" / "log.h5")
     assert log.complete and log.config["samples"] == 50
-    rep = run_cli("report", "one", cwd=tmp_path)
+    rep = msev("report", "one", cwd=tmp_path)
     assert rep.returncode == 0, rep.stderr
     assert "rms_tracking_error" in rep.stdout and "adaptive" in rep.stdout and "a1" in rep.stdout
 
 
-def test_default_run_dir_is_runs_timestamp(tmp_path):
-    proc = run_cli("run", *SMALL, cwd=tmp_path)
+def test_default_run_dir_is_runs_timestamp(tmp_path, msev):
+    proc = msev("run", *SMALL, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     logs = list((tmp_path / "runs").glob("*/log.h5"))
     assert len(logs) == 1 and logs[0].parent.name[:4].isdigit()
 
 
-def test_multirun_names_job_directories_by_their_overrides(tmp_path):
-    proc = run_cli("run", "-m", *SMALL[:2], "model.order=1,2", "seed=3,4", cwd=tmp_path)
+def test_multirun_names_job_directories_by_their_overrides(tmp_path, msev):
+    proc = msev("run", "-m", *SMALL[:2], "model.order=1,2", "seed=3,4", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     jobs = sorted(p.parent.name for p in (tmp_path / "runs" / "multirun").glob("*/*/log.h5"))
     # Hydra's override_dirname: every override of the job, sorted by key
@@ -56,25 +54,25 @@ def test_multirun_names_job_directories_by_their_overrides(tmp_path):
     ]
 
 
-def test_a_bad_value_in_one_sweep_job_stops_the_sweep_before_any_work(tmp_path):
-    proc = run_cli("run", "-m", *SMALL[:2], "model.order=2,0", cwd=tmp_path)
+def test_a_bad_value_in_one_sweep_job_stops_the_sweep_before_any_work(tmp_path, msev):
+    proc = msev("run", "-m", *SMALL[:2], "model.order=2,0", cwd=tmp_path)
     assert proc.returncode != 0
     assert "model.order" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
     assert not list(tmp_path.rglob("log.h5"))
 
 
-def test_report_of_a_missing_path_is_one_line(tmp_path):
-    proc = run_cli("report", str(tmp_path / "nothing"), cwd=tmp_path)
+def test_report_of_a_missing_path_is_one_line(tmp_path, msev):
+    proc = msev("report", str(tmp_path / "nothing"), cwd=tmp_path)
     assert proc.returncode != 0
     assert len(proc.stderr.strip().splitlines()) == 1 and "nothing" in proc.stderr
 
 
 @pytest.mark.slow
-def test_plain_pip_install_finds_configs_without_the_checkout(tmp_path):
+def test_plain_pip_install_finds_configs_without_the_checkout(tmp_path, repo_root):
     target = tmp_path / "site"
     subprocess.run(
         [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
-         "--target", str(target), str(REPO)],
+         "--target", str(target), str(repo_root)],
         check=True, capture_output=True, timeout=300,
     )  # fmt: skip
     work = tmp_path / "elsewhere"
@@ -93,8 +91,8 @@ def test_plain_pip_install_finds_configs_without_the_checkout(tmp_path):
     assert Path(check.stdout.strip()).is_relative_to(target)
 
 
-def test_sweep_and_print_config_together_is_one_line(tmp_path):
-    proc = run_cli("run", "-m", "--cfg", "job", "plant=armax", "seed=1,2", cwd=tmp_path)
+def test_sweep_and_print_config_together_is_one_line(tmp_path, msev):
+    proc = msev("run", "-m", "--cfg", "job", "plant=armax", "seed=1,2", cwd=tmp_path)
     assert proc.returncode == 2
     assert proc.stderr.strip() == (
         "msev: -m cannot be combined with --cfg: Hydra runs one mode at a time"

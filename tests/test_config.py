@@ -8,8 +8,6 @@ from msev_cli.cli import compose_config
 from msev_cli.errors import ConfigError
 from msev_cli.schema import validate
 
-from .conftest import run_cli
-
 CONF = files("msev_cli.conf")
 GROUPS = sorted(
     p.name for p in CONF.iterdir() if p.is_dir() and p.name not in ("hydra", "__pycache__")
@@ -70,9 +68,9 @@ def test_bad_values_raise_config_error_naming_the_key(override, key):
 @pytest.mark.parametrize(
     ("override", "key"), [*BAD[:4], ("plant=nosuchplant", "plant"), ("model.ordr=3", "ordr")]
 )
-def test_cli_prints_one_line_and_writes_nothing(tmp_path, override, key):
+def test_cli_prints_one_line_and_writes_nothing(tmp_path, override, key, msev):
     overrides = [override] if override.startswith("plant=") else ["plant=armax", override]
-    proc = run_cli("run", *overrides, "hydra.run.dir=out", cwd=tmp_path)
+    proc = msev("run", *overrides, "hydra.run.dir=out", cwd=tmp_path)
     assert proc.returncode != 0
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1, proc.stderr

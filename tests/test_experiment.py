@@ -8,16 +8,14 @@ from msev_cli.log import read_log
 from msev_cli.plant import state as st
 from msev_cli.simulate import execute, run
 
-from .conftest import config
-
 
 @pytest.fixture(scope="module")
 def cache(tmp_path_factory):
     return str(tmp_path_factory.mktemp("cache"))
 
 
-def test_default_run_is_the_paper_experiment():
-    cfg = config()
+def test_default_run_is_the_paper_experiment(compose):
+    cfg = compose()
     assert cfg["plant"]["name"] == "aerosonde" and cfg["trajectory"]["name"] == "paper"
     assert cfg["horizon"] == 4 and cfg["model"]["order"] == 4 and cfg["noise"]["var"] == 50.0
     assert cfg["cases"] == ["adaptive", "fixed", "open_loop"] and cfg["samples"] == 1200
@@ -28,13 +26,13 @@ def test_default_run_is_the_paper_experiment():
         "fixed", "lqg", "lqg_fixed", "gmv", "gmv_fixed", "mv", "pid"
     }  # fmt: skip
     assert cfg["controller"]["case_overrides"]["fixed"]["U"] == 138.4
-    paper = config("controller=paper")["controller"]
+    paper = compose("controller=paper")["controller"]
     assert (paper["W"], paper["S"], paper["U"]) == ([0.01, 0, 0, 0], [0.02] * 4, 1000.0)
 
 
-def test_aircraft_log_has_the_documented_datasets(tmp_path, cache):
+def test_aircraft_log_has_the_documented_datasets(tmp_path, cache, compose):
     K = 120
-    cfg = config(f"samples={K}", f"cache_dir={cache}", "disturbance=paper")
+    cfg = compose(f"samples={K}", f"cache_dir={cache}", "disturbance=paper")
     path, status, _ = execute(cfg, tmp_path)
     assert status == "complete"
     log = read_log(path)
@@ -56,8 +54,8 @@ def test_aircraft_log_has_the_documented_datasets(tmp_path, cache):
     assert "cache_hit" in log.group_attrs["nominal"]
 
 
-def test_a_diverging_case_fails_alone_with_step_and_reason(tmp_path, cache):
-    cfg = config("samples=600", "max_error=40", f"cache_dir={cache}")
+def test_a_diverging_case_fails_alone_with_step_and_reason(tmp_path, cache, compose):
+    cfg = compose("samples=600", "max_error=40", f"cache_dir={cache}")
     path, status, error = execute(cfg, tmp_path)
     log = read_log(path)
     assert status == "failed" and "open_loop" in error
@@ -69,9 +67,9 @@ def test_a_diverging_case_fails_alone_with_step_and_reason(tmp_path, cache):
         assert np.all(np.isfinite(log.case(case)["tracking_error"]))
 
 
-def test_paper_weights_keep_the_ordering_adaptive_fixed_open_loop(cache):
+def test_paper_weights_keep_the_ordering_adaptive_fixed_open_loop(cache, compose):
     for seed in (0, 1):
-        cases = run(config("controller=paper", f"seed={seed}", f"cache_dir={cache}")).cases
+        cases = run(compose("controller=paper", f"seed={seed}", f"cache_dir={cache}")).cases
         rms = {c.name: c.metrics["rms_tracking_error"] for c in cases}
         assert rms["adaptive"] < rms["fixed"] < rms["open_loop"], rms
 
@@ -79,7 +77,7 @@ def test_paper_weights_keep_the_ordering_adaptive_fixed_open_loop(cache):
 #: The claims that do not hold here, measured (docs/model.md): GMV with the prototype's
 #: lambda = 0.1 is stable on Example A (its known-parameter stability limit is 0.0265), so it does
 #: not diverge; and tuned MSEV and tuned LQG track equally well (MSEV's loss is +2 % on the training
-#: seeds, -0.5 % on the held-out ones, its confidence interval across 0).
+#: seeds, -0.2 % on the held-out ones, its confidence interval across 0).
 NOT_HOLDING = {
     "NMP: GMV with the prototype's lambda = 0.1 diverges",
     "some performance loss against LQG",

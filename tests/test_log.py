@@ -8,12 +8,10 @@ from msev_cli.errors import LogError
 from msev_cli.log import SCHEMA_VERSION, read_log, write_log
 from msev_cli.simulate import execute
 
-from .conftest import config
-
 
 @pytest.fixture(scope="module")
-def armax_log(tmp_path_factory):
-    cfg = config("plant=armax", "model.order=3", "samples=250")
+def armax_log(tmp_path_factory, compose):
+    cfg = compose("plant=armax", "model.order=3", "samples=250")
     path, status, _ = execute(cfg, tmp_path_factory.mktemp("run"))
     assert status == "complete"
     return path, cfg

@@ -13,8 +13,6 @@ import pytest
 from msev_cli.log import read_log
 from msev_cli.simulate import execute
 
-from .conftest import config, run_cli
-
 SMALL = ["plant=armax", "samples=60", "model.order=2"]
 
 
@@ -22,9 +20,9 @@ def logs_below(path):
     return sorted(path.rglob("log.h5"))
 
 
-def test_a_failing_job_does_not_stop_the_sweep_and_exits_nonzero(tmp_path):
+def test_a_failing_job_does_not_stop_the_sweep_and_exits_nonzero(tmp_path, msev):
     # plant.a=[-2.2,1.3] is unstable: that job diverges; the other completes
-    proc = run_cli(
+    proc = msev(
         "run", "-m", "plant=armax", "samples=300", "model.order=2",
         "plant.a=[-1.5,0.7],[-2.2,1.3]", "hydra.sweep.dir=sw", cwd=tmp_path,
     )  # fmt: skip
@@ -32,12 +30,12 @@ def test_a_failing_job_does_not_stop_the_sweep_and_exits_nonzero(tmp_path):
     assert "1 job(s) of the sweep failed" in proc.stderr and "max_error" in proc.stderr
     statuses = sorted(read_log(p).status for p in logs_below(tmp_path / "sw"))
     assert statuses == ["complete", "failed"]
-    report = run_cli("report", "sw", cwd=tmp_path)
+    report = msev("report", "sw", cwd=tmp_path)
     assert "complete" in report.stdout and "failed" in report.stdout
 
 
-def test_joblib_launcher_runs_the_sweep_in_parallel_processes(tmp_path):
-    proc = run_cli(
+def test_joblib_launcher_runs_the_sweep_in_parallel_processes(tmp_path, msev):
+    proc = msev(
         "run", "-m", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", *SMALL,
         "seed=1,2,3", "hydra.sweep.dir=sw", cwd=tmp_path,
     )  # fmt: skip
@@ -46,8 +44,8 @@ def test_joblib_launcher_runs_the_sweep_in_parallel_processes(tmp_path):
     assert "Joblib.Parallel(n_jobs=2," in proc.stdout  # Hydra's launcher line (its log: stdout)
 
 
-def test_submitit_local_launcher_runs_the_same_machinery(tmp_path):
-    proc = run_cli(
+def test_submitit_local_launcher_runs_the_same_machinery(tmp_path, msev):
+    proc = msev(
         "run", "-m", "hydra/launcher=submitit_local", "hydra.launcher.timeout_min=5", *SMALL,
         "seed=1,2", "hydra.sweep.dir=sw", cwd=tmp_path, timeout=600,
     )  # fmt: skip
@@ -98,7 +96,7 @@ def _loky_workers(parent):
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads worker PIDs from /proc")
-def test_a_killed_worker_stops_the_sweep_with_a_summary_and_resume_finishes_it(tmp_path):
+def test_a_killed_worker_stops_the_sweep_with_a_summary_and_resume_finishes_it(tmp_path, msev):
     args = [
         "run", "-m", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "plant=armax",
         "model.order=2", "samples=6000", "seed=1,2", "hydra.sweep.dir=sw",
@@ -122,36 +120,36 @@ def test_a_killed_worker_stops_the_sweep_with_a_summary_and_resume_finishes_it(t
     assert "of 2 job(s) complete" in stderr and "hydra.sweep.dir=sw resume=true" in stderr
     complete = [p for p in logs_below(tmp_path / "sw") if read_log(p).complete]
     assert len(complete) < 2  # the killed job left no complete log
-    again = run_cli(*args, "resume=true", cwd=tmp_path, timeout=300)
+    again = msev(*args, "resume=true", cwd=tmp_path, timeout=300)
     assert again.returncode == 0, again.stderr
     assert [read_log(p).status for p in logs_below(tmp_path / "sw")] == ["complete"] * 2
 
 
-def test_resume_skips_complete_jobs_and_reruns_missing_ones(tmp_path):
+def test_resume_skips_complete_jobs_and_reruns_missing_ones(tmp_path, msev):
     args = ["run", "-m", *SMALL, "seed=1,2", "hydra.sweep.dir=sw"]
-    assert run_cli(*args, cwd=tmp_path).returncode == 0
+    assert msev(*args, cwd=tmp_path).returncode == 0
     logs = logs_below(tmp_path / "sw")
     mtimes = [p.stat().st_mtime_ns for p in logs]
     logs[1].unlink()
-    proc = run_cli(*args, "resume=true", cwd=tmp_path)
+    proc = msev(*args, "resume=true", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr.count("skipped") == 1
     assert logs[0].stat().st_mtime_ns == mtimes[0] and logs[1].exists()
     # keys that do not change results (nor the job's directory) do not stop a resume
-    again = run_cli(*args, "resume=true", "progress=true", "cache_dir=elsewhere", cwd=tmp_path)
+    again = msev(*args, "resume=true", "progress=true", "cache_dir=elsewhere", cwd=tmp_path)
     assert again.returncode == 0 and again.stderr.count("skipped") == 2, again.stderr
 
 
-def test_same_sweep_twice_is_bitwise_identical_and_rerun_repeats_a_job(tmp_path):
+def test_same_sweep_twice_is_bitwise_identical_and_rerun_repeats_a_job(tmp_path, msev):
     for name in ("a", "b"):
         args = ["run", "-m", *SMALL, "seed=1,2", f"hydra.sweep.dir={name}"]
-        assert run_cli(*args, cwd=tmp_path).returncode == 0
+        assert msev(*args, cwd=tmp_path).returncode == 0
     for pa, pb in zip(logs_below(tmp_path / "a"), logs_below(tmp_path / "b"), strict=True):
         la, lb = read_log(pa), read_log(pb)
         for key in la.data:
             np.testing.assert_array_equal(la.data[key], lb.data[key], err_msg=key)
     job = logs_below(tmp_path / "a")[0].parent
-    proc = run_cli("rerun", str(job), "--out", "again", cwd=tmp_path)
+    proc = msev("rerun", str(job), "--out", "again", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     first, again = read_log(job / "log.h5"), read_log(tmp_path / "again" / "log.h5")
     assert again.config == first.config
@@ -159,7 +157,7 @@ def test_same_sweep_twice_is_bitwise_identical_and_rerun_repeats_a_job(tmp_path)
         np.testing.assert_array_equal(first.data[key], again.data[key], err_msg=key)
 
 
-def test_trace_bound_keeps_a_loop_bounded_that_the_plain_estimator_loses(tmp_path):
+def test_trace_bound_keeps_a_loop_bounded_that_the_plain_estimator_loses(tmp_path, compose):
     # Covariance windup: with forgetting (λ = 0.9) in a quiet loop (no excitation, tiny noise) the
     # regressors carry no information, T(k) grows like λ^-k and overflows after about 6700 steps;
     # the estimate turns NaN and the case fails. The bounded trace (model.max_trace) keeps it.
@@ -169,8 +167,8 @@ def test_trace_bound_keeps_a_loop_bounded_that_the_plain_estimator_loses(tmp_pat
         "controller.W=1.0", "controller.S=0", "controller.U=0.5",
     ]  # fmt: skip
     with np.errstate(all="ignore"):
-        plain = execute(config(*base), tmp_path / "plain")
-    guard = execute(config(*base, "model.max_trace=1000"), tmp_path / "guard")
+        plain = execute(compose(*base), tmp_path / "plain")
+    guard = execute(compose(*base, "model.max_trace=1000"), tmp_path / "guard")
     assert plain[1] == "failed"
     attrs = read_log(plain[0]).group_attrs["cases/adaptive"]
     assert 6000 < attrs["failed_step"] < 8000
@@ -209,24 +207,24 @@ BAD = [
 
 
 @pytest.mark.parametrize(("overrides", "key"), BAD)
-def test_bad_input_matrix_one_line_nonzero_nothing_written(tmp_path, overrides, key):
-    proc = run_cli("run", "plant=armax", *overrides, "hydra.run.dir=out", cwd=tmp_path)
+def test_bad_input_matrix_one_line_nonzero_nothing_written(tmp_path, overrides, key, msev):
+    proc = msev("run", "plant=armax", *overrides, "hydra.run.dir=out", cwd=tmp_path)
     assert proc.returncode != 0
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and key in lines[0] and "Traceback" not in proc.stderr, proc.stderr
     assert not (tmp_path / "out").exists()
 
 
-def test_unwritable_output_directory_is_one_line(tmp_path):
+def test_unwritable_output_directory_is_one_line(tmp_path, msev):
     blocker = tmp_path / "file"
     blocker.write_text("not a directory")
-    proc = run_cli("run", *SMALL, f"hydra.run.dir={blocker}/run", cwd=tmp_path)
+    proc = msev("run", *SMALL, f"hydra.run.dir={blocker}/run", cwd=tmp_path)
     assert proc.returncode != 0
     assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
 
 
 @pytest.mark.parametrize("kind", ["corrupt", "foreign", "newer", "missing"])
-def test_report_refuses_bad_files_with_one_line(tmp_path, kind):
+def test_report_refuses_bad_files_with_one_line(tmp_path, kind, msev):
     import h5py
 
     from msev_cli.log import SCHEMA_VERSION, write_log
@@ -241,7 +239,7 @@ def test_report_refuses_bad_files_with_one_line(tmp_path, kind):
         write_log(path, config_yaml="{}", status="complete", datasets={})
         with h5py.File(path, "a") as f:
             f.attrs["schema_version"] = SCHEMA_VERSION + 1
-    proc = run_cli("report", str(path), cwd=tmp_path)
+    proc = msev("report", str(path), cwd=tmp_path)
     assert proc.returncode != 0
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "x.h5" in lines[0] and "Traceback" not in proc.stderr
