@@ -8,8 +8,18 @@ The pipeline, one module per stage::
     config -> plant + trajectory -> nominal control (eq. 31) -> closed loop (Fig. 1) -> log.h5 -> report
 
 Everything below :mod:`msev_cli.cli` takes plain arguments and can be called from a notebook.
+The Python API (:mod:`msev_cli.api`)::
+
+    import msev_cli as msev
+
+    result = msev.run(["horizon=20"])          # simulate, as `msev run horizon=20`, no file
+    result.metrics                             # one row per case
+    result.frame("adaptive")                   # a case as a DataFrame indexed by time
+    log = msev.read_log("runs/x/log.h5")       # a log; log.frame("fixed")
+    msev.report("runs/multirun/x")             # the report of a run or a sweep
 """
 
+from importlib import import_module
 from importlib.metadata import PackageNotFoundError, version
 
 try:
@@ -17,4 +27,23 @@ try:
 except PackageNotFoundError:  # pragma: no cover - running from a bare checkout
     __version__ = "0.0.0+unknown"
 
-__all__ = ["__version__"]
+__all__ = ["Result", "__version__", "compose", "read_log", "report", "run"]
+
+# loaded when first used, so that `import msev_cli` stays cheap
+_HOMES = {
+    "Result": "api",
+    "compose": "api",
+    "run": "api",
+    "read_log": "log",
+    "report": "report",
+}
+
+
+def __getattr__(name):
+    if name in _HOMES:
+        return getattr(import_module(f".{_HOMES[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(__all__)

@@ -182,6 +182,15 @@ class RunLog:
         prefix = f"cases/{name}/"
         return {p[len(prefix) :]: v for p, v in self.data.items() if p.startswith(prefix)}
 
+    def frame(self, name):
+        """Case ``name`` as a pandas DataFrame indexed by time, the 2-D datasets as named columns
+        (:func:`msev_cli.frames.case_frame`)."""
+        from .frames import case_frame
+
+        if name not in self.cases:
+            raise KeyError(f"no case {name!r} in {self.path}; cases: {', '.join(self.cases)}")
+        return case_frame(self.case(name), self.data["time"])
+
     def group(self, name) -> dict:
         """Datasets of any group, keyed by their name inside it."""
         prefix = f"{name}/"

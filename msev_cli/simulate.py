@@ -268,16 +268,23 @@ def execute(config, out_dir, progress=False, overrides=()):
         datasets = {"traceback": traceback.format_exc()}
         runlog.write_failed_log(path, config, error, overrides=overrides, datasets=datasets)
         return path, "failed", error
+    error = write_run_log(result, path, overrides)
+    return path, result.status, error
+
+
+def write_run_log(result: RunResult, path, overrides=()):
+    """Write the log of ``result`` to ``path`` (atomically); return the error text of its failed
+    cases, or None."""
     data, gattrs = log_contents(result)
     failed = [c for c in result.cases if c.status != "complete"]
     error = "; ".join(f"{c.name}: step {c.failed_step}: {c.reason}" for c in failed) or None
     runlog.write_log(
         path,
-        config_yaml=runlog.config_to_yaml(config),
+        config_yaml=runlog.config_to_yaml(result.config),
         status=result.status,
         datasets=data,
         group_attrs=gattrs,
         attrs={"overrides": list(overrides), "plant_kind": result.plant_kind},
         error=error,
     )
-    return path, result.status, error
+    return error
