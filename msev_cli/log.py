@@ -209,9 +209,11 @@ def read_log(path, *, data=True) -> RunLog:
     Parameters
     ----------
     path : path-like
-    data : bool, default True
+    data : bool or str, default True
         False reads only the root attributes and the configuration (status, error, config): what a
         sweep's failure summary or a resume check needs, without loading every dataset.
+        ``"metrics"`` also reads the ``/metrics`` datasets and every group's attributes (the
+        cases' status and event counts), but no per-step data.
     """
     path = Path(path)
     if not path.exists():
@@ -240,6 +242,12 @@ def read_log(path, *, data=True) -> RunLog:
             return log
 
         def visit(name, obj):
+            if (
+                data == "metrics"
+                and isinstance(obj, h5py.Dataset)
+                and not name.startswith("metrics/")
+            ):
+                return
             if isinstance(obj, h5py.Dataset) and name != "config":
                 log.data[name] = obj[()]
                 if "units" in obj.attrs:

@@ -16,7 +16,7 @@ SMALL = ["plant=armax", "samples=50", "model.order=2"]
     ("args", "words"),
     [
         (["--help"], ["msev run", "msev report", "example"]),
-        (["run", "--help"], ["msev run", "Examples", "plant:", "model.order", "-m"]),
+        (["run", "--help"], ["msev run", "examples", "plant", "model.order", "-m"]),
         (["report", "--help"], ["PATH", "--out", "example"]),
     ],
 )
@@ -97,3 +97,25 @@ def test_sweep_and_print_config_together_is_one_line(tmp_path, msev):
     assert proc.stderr.strip() == (
         "msev: -m cannot be combined with --cfg: Hydra runs one mode at a time"
     )
+
+
+def test_run_help_lists_every_group_and_key_in_under_60_lines(msev):
+    from msev_cli.cli.help import GROUPS, KEYS
+
+    proc = msev("run", "--help")
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.rstrip("\n").split("\n")
+    assert len(lines) <= 60 and max(len(line) for line in lines) <= 100
+    for group, meaning in GROUPS.items():
+        assert any(line.strip().startswith(group) and meaning in line for line in lines), group
+    assert "aerosonde* armax armax_nmp" in proc.stdout  # the options, the default marked
+    for key in KEYS:
+        assert any(line.strip().startswith(key + " ") for line in lines), key
+    assert "cases" in proc.stdout and "[adaptive, fixed, open_loop]" in proc.stdout
+
+
+def test_docs_config_shows_the_help_text_from_its_one_home(repo_root):
+    from msev_cli.cli.help import markdown
+
+    page = (repo_root / "docs" / "config.md").read_text(encoding="utf-8")
+    assert markdown() in page

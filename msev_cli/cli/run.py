@@ -62,6 +62,8 @@ def _task(cfg):
         log.info("msev: skipped %s: a complete log with this config exists", hc.runtime.output_dir)
         return "complete"
     path, status, error = execute(config, hc.runtime.output_dir, progress, overrides)
+    if not multirun:
+        _print_summary(path)
     if status == "complete":
         log.info("msev: wrote %s", path)
     else:
@@ -69,6 +71,19 @@ def _task(cfg):
         if not multirun:
             sys.exit(1)
     return status
+
+
+def _print_summary(path):
+    """The run's table on stdout (see :mod:`msev_cli.cli.summary`)."""
+    from ..log import read_log
+    from .summary import run_summary
+
+    try:
+        log = read_log(path, data="metrics")
+    except MsevError:
+        return
+    if log.cases:
+        print(run_summary(log), flush=True)
 
 
 def _complete_log_exists(out_dir, config, ignore=("resume",)):
@@ -131,6 +146,11 @@ def _skip_sweeper_recomposition():
 
 
 def cmd_run(args):
+    if {"--help", "-h"}.intersection(args):
+        from .help import text
+
+        print(text())
+        return 0
     passthrough = {"--help", "-h", "--hydra-help", "--cfg", "-c", "--info", "-i", "--resolve"}
     overrides = [a for a in args if not a.startswith("-")]
     multirun = "-m" in args or "--multirun" in args

@@ -48,7 +48,7 @@ def _print_failures(sweep_dir):
 
 
 class SweepSummary(Callback):
-    """Hydra callback: after a sweep, print a summary of the failed jobs and flag the exit code.
+    """Hydra callback: after a sweep, print its table and the failed jobs, and flag the exit code.
 
     It reads the logs of the sweep directory, so it works with every launcher (jobs in other
     processes included). It also notes the sweep directory for :func:`sweep_stopped`.
@@ -58,9 +58,25 @@ class SweepSummary(Callback):
         state["sweep_dir"] = str(config.hydra.sweep.dir)
 
     def on_multirun_end(self, config, **kwargs):
+        _print_sweep(config.hydra.sweep.dir)
         _, failed = _print_failures(config.hydra.sweep.dir)
         if failed:
             state["sweep_failed"] = True
+
+
+def _print_sweep(sweep_dir):
+    """The sweep's table on stdout (see :mod:`msev_cli.cli.summary`)."""
+    from pathlib import Path
+
+    from ..log import find_logs
+    from .summary import sweep_summary
+
+    try:
+        logs = find_logs(sweep_dir)
+    except MsevError:
+        return
+    if logs:
+        print(sweep_summary(logs, root=Path(sweep_dir)), flush=True)
 
 
 # Launchers whose machinery raises when a job's process dies (SIGKILL, out of memory, a cancelled
