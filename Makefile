@@ -8,8 +8,8 @@ JOBS ?= 2
 
 setup:  ## create .venv and install msev with its development extras, pinned
 	$(PY) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev]'
+	$(BIN)/python -m pip install --quiet --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet --quiet -c constraints.txt -e '.[dev]'
 	@$(BIN)/msev --version
 
 lint:  ## ruff lint and format check

@@ -119,3 +119,22 @@ def test_docs_config_shows_the_help_text_from_its_one_home(repo_root):
 
     page = (repo_root / "docs" / "config.md").read_text(encoding="utf-8")
     assert markdown() in page
+
+
+def test_a_run_ends_with_a_table_of_its_cases_and_a_sweep_with_its_jobs(tmp_path, msev):
+    proc = msev("run", *SMALL, "cases=[adaptive,fixed,pid]", "hydra.run.dir=one", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.strip().split("\n")
+    assert lines[0].split() == ["case", "status", "RMS", "error", "max", "error", "RMS", "Δu",
+                                "Δu", "clips"]  # fmt: skip
+    log = read_log(tmp_path / "one" / "log.h5")
+    for line, case in zip(lines[1:], log.cases, strict=True):
+        rms = float(log[f"metrics/{case}/rms_tracking_error"])
+        clips = log.group_attrs[f"cases/{case}"]["events_du_clips"]
+        assert line.split()[:3] == [case, "complete", f"{rms:.4g}"]
+        assert f"{clips} (" in line
+    assert max(len(line) for line in lines) <= 100
+    sweep = msev("run", "-m", *SMALL, "seed=1,2", "hydra.sweep.dir=sw", cwd=tmp_path)
+    assert sweep.returncode == 0, sweep.stderr
+    jobs = [line for line in sweep.stdout.split("\n") if line.startswith("model.order=2")]
+    assert len(jobs) == 2 and all("adaptive" in line and "open_loop" in line for line in jobs)

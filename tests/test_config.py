@@ -96,3 +96,20 @@ def test_validation_does_not_load_the_simulation_libraries():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_every_config_directory_is_a_package_of_the_wheel(repo_root):
+    # a group directory missing from pyproject's packages would be left out of a plain install
+    import tomllib
+
+    project = tomllib.loads((repo_root / "pyproject.toml").read_text(encoding="utf-8"))
+    packages = set(project["tool"]["setuptools"]["packages"])
+    data = project["tool"]["setuptools"]["package-data"]
+    for folder in sorted(p for p in (repo_root / "conf").rglob("*") if p.is_dir()):
+        if folder.name == "__pycache__":
+            continue
+        name = ".".join(["msev_cli.conf", *folder.relative_to(repo_root / "conf").parts])
+        assert name in packages, name
+        if any(folder.glob("*.yaml")):
+            assert data.get(name) == ["*.yaml"], name
+    assert project["project"]["license"] == "MIT"  # an SPDX string, not a deprecated table
