@@ -13,7 +13,8 @@ before any simulation work starts. Each section is validated once, by its owner:
   module (:data:`msev_cli.plant.KINDS`).
 
 The result is what the simulation and the log use; the constructors downstream trust it.
-Validation loads neither numba nor SciPy.
+Last, :func:`msev_cli.memory.check` refuses a run that would need more than half the memory
+available. Validation loads neither numba nor SciPy.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from __future__ import annotations
 import copy
 from collections.abc import Mapping, Sequence
 
-from . import controllers
+from . import controllers, memory
 from .errors import ConfigError
 from .plant import KINDS, kind_module
 from .validators import as_bool, as_choice, as_float, as_float_list, as_int, as_mapping
@@ -144,4 +145,5 @@ def validate(cfg: Mapping) -> dict:
         samples = kind.default_samples(cfg)
     out["samples"] = as_int("samples", samples, minimum=1)
     out.update(kind.validate({**out, "plant": plant}))
+    memory.check(out)  # a run too big for this machine stops here, before any work
     return out

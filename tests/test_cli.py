@@ -138,3 +138,42 @@ def test_a_run_ends_with_a_table_of_its_cases_and_a_sweep_with_its_jobs(tmp_path
     assert sweep.returncode == 0, sweep.stderr
     jobs = [line for line in sweep.stdout.split("\n") if line.startswith("model.order=2")]
     assert len(jobs) == 2 and all("adaptive" in line and "open_loop" in line for line in jobs)
+
+
+def test_a_run_too_big_for_the_memory_stops_at_once_naming_samples(tmp_path, msev):
+    import time
+
+    start = time.perf_counter()
+    proc = msev("run", "samples=100000000", "hydra.run.dir=big", cwd=tmp_path)
+    assert proc.returncode == 2 and time.perf_counter() - start < 30
+    line = proc.stderr.strip()
+    assert "\n" not in line and line.startswith("msev: invalid config: samples=100000000")
+    assert "GB of memory" in line and not (tmp_path / "big").exists()
+
+
+def test_the_memory_estimate_is_the_size_of_the_arrays_held(compose):
+    from msev_cli.memory import estimate
+    from msev_cli.simulate import run
+
+    cfg = compose("plant=armax", "model.order=3", "samples=500", "cases=[adaptive,pid]")
+    held = sum(a.nbytes for c in run(cfg).cases for a in c.arrays.values())
+    assert 0.8 * held <= estimate(cfg) <= 1.5 * held
+
+
+def test_ctrl_c_stops_a_long_run_within_a_second(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    args = [sys.executable, "-m", "msev_cli", "run", "plant=armax", "samples=200000",
+            "progress=false", "hydra.run.dir=long"]  # fmt: skip
+    proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)  # fmt: skip
+    time.sleep(8)  # imports, then well into the loop
+    assert proc.poll() is None, "the run ended before the interrupt"
+    proc.send_signal(signal.SIGINT)
+    start = time.perf_counter()
+    _, err = proc.communicate(timeout=30)
+    assert time.perf_counter() - start < 1.0
+    assert proc.returncode == 130 and err.strip().endswith("msev: interrupted")

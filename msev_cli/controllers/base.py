@@ -98,6 +98,9 @@ class Law:
     build : callable
         ``build(case, config, theta_prior) -> Controller`` from a validated configuration and the
         prior model Θ that the case starts from or holds (None: ``model.theta0``).
+    controller : type
+        The :class:`Controller` subclass that ``build`` returns; its ``datasets`` are what each
+        case of the law logs.
     """
 
     name: str
@@ -105,6 +108,7 @@ class Law:
     validate: Callable
     cases: tuple
     build: Callable
+    controller: type
 
 
 class Controller(ABC):

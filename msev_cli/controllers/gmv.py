@@ -93,4 +93,5 @@ LAW = Law(
         Case("mv", True, {"adapt": True, "lam": 0.0}, "minimum variance: GMV with λ = 0"),
     ),
     build=_build,
+    controller=GMVController,
 )

@@ -145,4 +145,5 @@ LAW = Law(
         Case("lqg_fixed", False, {"adapt": False}, "LQG on the prior model, held constant"),
     ),
     build=_build,
+    controller=LQGController,
 )

@@ -139,4 +139,5 @@ LAW = Law(
              "nominal control only; the estimator still runs"),
     ),
     build=_build,
+    controller=MSEVController,
 )  # fmt: skip

@@ -84,4 +84,5 @@ LAW = Law(
     validate=_validate,
     cases=(Case("pid", False, {}, "PID on the output error, fixed gains, anti-windup"),),
     build=_build,
+    controller=PIDController,
 )
