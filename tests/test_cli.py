@@ -5,6 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import h5py
 import pytest
 
 from msev_cli.log import read_log
@@ -177,3 +178,16 @@ def test_ctrl_c_stops_a_long_run_within_a_second(tmp_path):
     _, err = proc.communicate(timeout=30)
     assert time.perf_counter() - start < 1.0
     assert proc.returncode == 130 and err.strip().endswith("msev: interrupted")
+
+
+def test_turbulence_notes_are_one_line_each_and_in_the_log(tmp_path, msev):
+    high = ["disturbance=dryden", "trajectory.waypoints=[[0,320],[2000,320]]",
+            "trajectory.altitude0=320", "trajectory.samples=40"]  # above 1000 ft  # fmt: skip
+    proc = msev("run", *high, "hydra.run.dir=hi", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    notes = [line for line in proc.stderr.splitlines() if line.startswith("msev: note:")]
+    assert len(notes) == 1 and "1000 ft" in notes[0]
+    assert "Warning" not in proc.stderr and ".py:" not in proc.stderr  # no source lines
+    with h5py.File(tmp_path / "hi" / "log.h5") as f:
+        assert [n.decode() if isinstance(n, bytes) else n for n in f["disturbance"].attrs["notes"]] \
+            == [notes[0].removeprefix("msev: note: ")]  # fmt: skip

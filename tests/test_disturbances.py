@@ -458,15 +458,16 @@ def test_axes_select_components_and_none_is_none():
 
 
 def test_altitude_outside_the_low_altitude_model():
-    # clamp: above 1000 ft the 1000 ft model is used, with one warning
+    # clamp: above 1000 ft the 1000 ft model is used, with one note (not a Python warning)
     clamp = d.make_turbulence(section("dryden"), T, np.random.default_rng(1))
     ref = d.make_turbulence(section("dryden"), T, np.random.default_rng(1))
-    with pytest.warns(RuntimeWarning, match="1000 ft"):
-        a = clamp.sample(50, V, 500.0)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
+        a = clamp.sample(50, V, 500.0)
         assert a == pytest.approx(ref.sample(50, V, 1000 * FT), rel=1e-12)
-        assert clamp.sample(5, V, 600.0).shape == (5, 3)  # warned once only
+        assert clamp.sample(5, V, 600.0).shape == (5, 3)
+    assert len(clamp.notes) == 1 and "1000 ft" in clamp.notes[0]  # noted once only
+    assert ref.notes == []
     # raise: the case stops with a SimulationFailure naming the sample
     strict = d.make_turbulence(
         section("dryden", high_altitude="raise"), T, np.random.default_rng(1)

@@ -50,9 +50,27 @@ examples:
 Run 'msev run --help', 'msev report --help', 'msev rerun --help' or 'msev tune --help' for more."""
 
 
+def _one_line_warnings():
+    """Show a Python warning as one line, ``msev: warning: <message>``, once per message: the
+    command line prints no source lines (the nominal control's infeasibility, say; the
+    turbulence model's notes are logged by the plant, see docs/log-format.md)."""
+    import warnings
+
+    seen = set()
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        text = str(message).strip().splitlines()[0] if str(message).strip() else category.__name__
+        if text not in seen:
+            seen.add(text)
+            print(f"msev: warning: {text}", file=sys.stderr)
+
+    warnings.showwarning = show
+
+
 def main(argv=None):
     """Entry point of the ``msev`` command."""
     argv = list(sys.argv[1:] if argv is None else argv)
+    _one_line_warnings()
     if not argv or argv[0] in ("-h", "--help", "help"):
         print(TOP_HELP)
         return 0

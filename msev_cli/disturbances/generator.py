@@ -14,7 +14,6 @@ then one standard normal per filter state.
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
@@ -56,7 +55,7 @@ class Turbulence:
         Whether ``filters`` depends on them (decides the discretisation cache key).
     altitude_range : (float, float), optional
         Altitudes (m) where ``filters`` is valid. Below, the altitude is clamped; above, it is
-        clamped (with one warning) or :class:`~msev_cli.errors.SimulationFailure` is raised,
+        clamped (with one note in :attr:`notes`) or :class:`~msev_cli.errors.SimulationFailure` is raised,
         according to ``high_altitude``.
     high_altitude : {"clamp", "raise"}
     """
@@ -87,6 +86,8 @@ class Turbulence:
         self._k = 0  # samples generated so far
         self._cache: dict = {}
         self._warned = False
+        #: notes on the model's range (an altitude above the low-altitude model, say), once each
+        self.notes: list = []
 
     @property
     def state(self):
@@ -110,11 +111,10 @@ class Turbulence:
                         f"({hi:.1f} m = 1000 ft); set disturbance.high_altitude=clamp to hold it",
                     )
                 if not self._warned:
-                    warnings.warn(
-                        f"turbulence: altitude {h:.1f} m above {hi:.1f} m (1000 ft); using the "
-                        "1000 ft scales and intensities (disturbance.high_altitude=clamp)",
-                        RuntimeWarning,
-                        stacklevel=3,
+                    self.notes.append(
+                        f"turbulence: altitude {h:.1f} m above {hi:.1f} m (1000 ft) from step "
+                        f"{self._k} on; using the 1000 ft scales and intensities "
+                        "(disturbance.high_altitude=clamp)"
                     )
                     self._warned = True
             h = min(max(round(h * _H_PER) / _H_PER, lo), hi)

@@ -214,6 +214,7 @@ class AircraftLoopPlant(LoopPlant):
         self.turbulence_factory = turbulence_factory
         self.theta_prior = None
         self._first_gust = None
+        self._notes = []
 
     def prior(self, order, adapts):
         return self.theta_prior
@@ -253,6 +254,8 @@ class AircraftLoopPlant(LoopPlant):
         K = len(self._u)
         if self._first_gust is None:
             self._first_gust = self._gust
+        if self._turb is not None:
+            self._notes += [n for n in self._turb.notes if n not in self._notes]
         return {
             "x": self._x,
             "u": self._u,
@@ -273,6 +276,14 @@ class AircraftLoopPlant(LoopPlant):
             )
 
     def finish_run(self, cases):
-        """The gusts of the first case, ``/disturbance/gust``, when there is turbulence."""
+        """The gusts of the first case, ``/disturbance/gust``, when there is turbulence, and the
+        turbulence model's notes (an altitude beyond its range), each logged once as one line
+        and recorded as the ``/disturbance`` attribute ``notes``."""
         if self.turbulence_factory is not None and self._first_gust is not None:
             self.groups["disturbance/gust"] = (self._first_gust, "m/s")
+        if self._notes:
+            import logging
+
+            for note in self._notes:
+                logging.getLogger("msev").warning("msev: note: %s", note)
+            self.attrs["disturbance"] = {**self.attrs.get("disturbance", {}), "notes": self._notes}
