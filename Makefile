@@ -6,10 +6,10 @@ JOBS ?= 2
 
 .PHONY: setup test lint format bench paper compare check-claims clean
 
-setup:  ## create .venv and install msev with its development extras, pinned
+setup:  ## create .venv and install msev with its development extras and Ray, pinned
 	$(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet --quiet -c constraints.txt -e '.[dev]'
+	$(BIN)/python -m pip install --quiet --quiet -c constraints.txt -e '.[dev,ray]'
 	@$(BIN)/msev --version
 
 lint:  ## ruff lint and format check

@@ -44,6 +44,20 @@ def test_joblib_launcher_runs_the_sweep_in_parallel_processes(tmp_path, msev):
     assert "Joblib.Parallel(n_jobs=2," in proc.stdout  # Hydra's launcher line (its log: stdout)
 
 
+def test_ray_launcher_runs_a_sweep_on_a_local_ray_instance(tmp_path, msev):
+    pytest.importorskip("ray", reason="the optional extra msev[ray]")
+    proc = msev(
+        "run", "-m", "hydra/launcher=ray_local", "+hydra.launcher.ray.init.num_cpus=2", *SMALL,
+        "seed=1,2,3,4", "hydra.sweep.dir=sw", cwd=tmp_path, timeout=600,
+        env={"RAY_USAGE_STATS_ENABLED": "0"},
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "Ray Launcher is launching 4 jobs" in proc.stdout + proc.stderr
+    logs = logs_below(tmp_path / "sw")
+    assert len(logs) == 4 and all(read_log(p, data=False).complete for p in logs)
+    assert "include_dashboard': False" in proc.stdout + proc.stderr
+
+
 def test_submitit_local_launcher_runs_the_same_machinery(tmp_path, msev):
     proc = msev(
         "run", "-m", "hydra/launcher=submitit_local", "hydra.launcher.timeout_min=5", *SMALL,

@@ -24,7 +24,7 @@ GROUPS = {
     "nominal": "the nominal control's search, eq. (31) (aircraft)",
     "disturbance": "air turbulence: none, eq. (35), Dryden or von Karman (aircraft)",
     "experiment": "a prepared sweep: +experiment=paper (figs 3-17), compare (all controllers)",
-    "hydra/launcher": "where the jobs of -m run: basic, joblib (every core), submitit, slurm",
+    "hydra/launcher": "where the jobs of -m run: here, on every core, SLURM, or Ray",
 }
 
 #: top-level key -> its meaning (one line); sections list their most used keys
@@ -49,6 +49,9 @@ KEYS = {
 }
 
 HIDDEN_OPTIONS = {"controller": {"laws"}}  # sub-groups, not options
+
+#: the launchers of hydra/launcher: Hydra's, its plugins' and msev's own (conf/hydra/launcher)
+LAUNCHERS = ("basic", "joblib", "submitit_local", "submitit_slurm", "slurm", "ray", "ray_local")
 
 
 def _options(group):
@@ -104,7 +107,7 @@ def text():
     ]
     for group, meaning in GROUPS.items():
         if group.startswith("hydra/"):
-            options = ["basic", "joblib", "submitit_local", "submitit_slurm", "slurm"]
+            options = list(LAUNCHERS)
             default = hydra_choices[group]
         else:
             options, default = _options(group), choices.get(group)
@@ -133,7 +136,7 @@ def markdown():
     lines = ["| group | meaning | options (default first) |", "|---|---|---|"]
     for group, meaning in GROUPS.items():
         if group.startswith("hydra/"):
-            options = ["basic", "joblib", "submitit_local", "submitit_slurm", "slurm"]
+            options = list(LAUNCHERS)
             default = "basic"
         else:
             options, default = _options(group), choices.get(group)

@@ -81,7 +81,7 @@ def _print_sweep(sweep_dir):
 
 # Launchers whose machinery raises when a job's process dies (SIGKILL, out of memory, a cancelled
 # cluster job): the exception ends the whole sweep, and is reported by _sweep_stopped.
-LAUNCHER_MODULES = ("joblib", "loky", "submitit", "concurrent.futures")
+LAUNCHER_MODULES = ("joblib", "loky", "submitit", "concurrent.futures", "ray")
 
 
 def sweep_stopped(reason, n_jobs):
