@@ -137,11 +137,12 @@ def test_starts_trimmed_at_the_first_waypoint(short_run, short):
 
 @pytest.fixture(scope="module")
 def predictor(aerosonde):
-    """The same airframe with the prediction's substeps: dt_sub = T / nominal.n_sub (default 20),
-    so that its public ``step`` integrates a sample exactly as the prediction of eq. (31) does."""
-    n_pred = nm.DEFAULTS["n_sub"]
-    plant = load("aerosonde", dt_sub=T / n_pred)
-    assert plant.n_substeps(T) == n_pred and np.array_equal(plant.params, aerosonde.params)
+    """The airframe whose public ``step`` integrates a sample exactly as the prediction of
+    eq. (31) does: the plant's own steps (nominal.n_sub = null, the default)."""
+    assert nm.DEFAULTS["n_sub"] is None
+    plant = load("aerosonde")
+    assert plant.n_substeps(T) == aerosonde.n_substeps(T)
+    assert np.array_equal(plant.params, aerosonde.params)
     return plant
 
 

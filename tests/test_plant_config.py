@@ -13,7 +13,8 @@ from msev_cli.plant import state as st
 def test_load_default_plant():
     plant = load()
     assert isinstance(plant, Aircraft) and plant.name == "aerosonde"
-    assert plant.saturation == 0.25 and plant.n_sub == 50 and plant.dt_sub == 0.01
+    assert plant.saturation == 0.25 and plant.n_sub == 5 and plant.dt_sub == 0.1
+    assert plant.config["integrator"] == "dop853"
     assert plant.params.shape == (layout.N_PARAMS,) and plant.params.dtype == np.float64
     cfg = load_config()
     assert cfg["kind"] == "aircraft" and cfg["mass_rate"] == 0.0 and cfg["torque"] is True
@@ -33,7 +34,7 @@ def test_validate_accepts_dictconfig_and_returns_the_plain_section_from_config_b
     cfg = validate(section, T=0.25)
     assert type(cfg) is dict and cfg == load_config()
     plant = Aircraft.from_config(cfg, T=0.25)
-    assert plant.n_sub == 25 and plant.config == cfg
+    assert plant.n_sub == 3 and plant.config == cfg  # ceil(0.25 / 0.1)
 
 
 def test_unknown_plant_is_named():
@@ -115,7 +116,7 @@ def test_bad_sample_time():
             plant.step(0.0, x, [0, 0, 0], T=T)
         assert info.value.key == "T"
     with pytest.raises(ConfigError) as info:
-        plant.step(0.0, x, [0, 0, 0], T=0.005)  # dt_sub = 0.01 > T
+        plant.step(0.0, x, [0, 0, 0], T=0.005)  # dt_sub = 0.1 > T
     assert info.value.key == "plant.dt_sub"
     with pytest.raises(ConfigError) as info:
         validate(load_config(), T=0.005, T_key="controller.T")

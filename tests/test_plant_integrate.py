@@ -155,3 +155,41 @@ def test_failure_reports_step_and_reason(aerosonde):
     x0[st.THETA] = np.radians(88.0)
     with pytest.raises(SimulationFailure, match="theta"):
         aerosonde.step(0.0, x0, tr.u, T=0.5)
+
+
+def test_the_dop853_tableau_is_the_published_one_and_has_order_eight():
+    from scipy.integrate._ivp import dop853_coefficients as scipy_table
+
+    from msev_cli.plant import dop853_tableau as tab
+
+    # the same numbers as SciPy's transcription of Hairer's DOP853 (its first 12 stages)
+    assert np.array_equal(tab.A, scipy_table.A[:12, :12])
+    assert np.array_equal(tab.B, scipy_table.B) and np.array_equal(tab.C, scipy_table.C[:12])
+    # consistency, and the quadrature conditions of order 8: sum b c^(k-1) = 1/k
+    np.testing.assert_allclose(tab.A.sum(axis=1), tab.C, atol=1e-14)
+    for k in range(1, 9):
+        assert tab.B @ tab.C ** (k - 1) == pytest.approx(1.0 / k, abs=1e-13)
+
+
+def test_the_fixed_step_dop853_converges_with_order_eight(aerosonde):
+    # the error of one sample against DOP853 at 1e-13, as the step is halved: about 2^8 smaller
+    from scipy.integrate import solve_ivp
+
+    tr = aerosonde.trim()
+    x0 = tr.x.copy()
+    x0[[st.P, st.Q, st.R, st.PHI, st.V, st.W]] = [0.05, 0.3, -0.05, 0.1, 0.5, 2.0]
+    u = np.array([0.0, tr.u[st.DE] + 0.1, 0.0])
+    wind = np.array([0.5, 0.0, 1.0])
+
+    def rhs(t, x):
+        return aerosonde.closed_derivatives(t, x, u, wind)
+
+    ref = solve_ivp(rhs, (0, 0.5), x0, method="DOP853", rtol=1e-13, atol=1e-13).y[:, -1]
+    errors = []
+    for n in (5, 10):  # h = 0.1 and 0.05 s: in the asymptotic range (h |lambda| <= 1.1)
+        x1 = integrate.step(0.0, x0, u, aerosonde.params, wind, 0.5, n)
+        errors.append(np.max(np.abs(x1 - ref) / np.maximum(np.abs(ref), 1.0)))
+    assert 2**6 < errors[0] / errors[1] < 2**10, errors
+    # and the plant's own steps (5 per 0.5 s) meet the accuracy bound with a wide margin
+    x5 = integrate.step(0.0, x0, u, aerosonde.params, wind, 0.5, aerosonde.n_substeps(0.5))
+    assert np.max(np.abs(x5 - ref) / np.maximum(np.abs(ref), 1.0)) < 1e-6

@@ -8,6 +8,7 @@ maxiter: 200           # evaluations (bounded, secant) / iterations (Nelder-Mead
 window: 0.01           # bounded: half-width (rad) of the warm-start bracket at the previous solution
 simplex_step: 0.01     # nelder-mead: width (rad) of the initial simplex at the previous solution
 snap: 1.0e-3           # a solution within this (rad) of a bound is compared with the bound itself
-n_sub: 20              # RK4 substeps per sample of the prediction (null: the plant's own substeps)
+n_sub: null            # steps of the plant's integrator per sample of the prediction (null: the
+                       # plant's own, 5 DOP853 steps on the Aerosonde)
 infeasible_run: 20     # consecutive samples on a bound or domain-limited (10 s) flag infeasibility
 on_infeasible: warn    # "warn": record a warning in the log; "error": stop with an error

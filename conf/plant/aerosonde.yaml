@@ -84,7 +84,10 @@ torque: true            # propeller torque on the roll axis (-Q_p); false switch
 
 # --- surfaces, integration ---------------------------------------------------------------------
 saturation: 0.25        # rad, |delta_A|, |delta_E|, |delta_R| <= saturation (paper)
-dt_sub: 0.01            # s, longest RK4 substep; n_sub = ceil(T / dt_sub)
+integrator: dop853      # one sample in fixed steps of: dop853 (8th order, 12 right-hand sides a
+                        # step) or rk4 (4th order, 4 a step); docs/aircraft.md compares them
+dt_sub: 0.1             # s, longest step; n_sub = ceil(T / dt_sub): 5 DOP853 steps per 0.5 s are
+                        # more accurate than 50 RK4 steps (which were dt_sub 0.01)
 
 # --- thrust rule (throttle is not one of the paper's inputs) -----------------------------------
 thrust:

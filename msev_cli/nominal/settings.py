@@ -29,7 +29,7 @@ DEFAULTS = {
     "window": 0.01,
     "simplex_step": 0.01,
     "snap": 1.0e-3,
-    "n_sub": 20,
+    "n_sub": None,
     "infeasible_run": 20,
     "on_infeasible": "warn",
 }

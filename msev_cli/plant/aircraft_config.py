@@ -78,6 +78,7 @@ _SCHEMA = {
     ("inertia", "Jxz"): "finite",
     ("", "rho"): "positive",
     ("", "atmosphere"): "atmosphere",
+    ("", "integrator"): "integrator",
     ("", "g"): "nonnegative",
     ("geometry", "S"): "positive",
     ("geometry", "b"): "positive",
@@ -137,6 +138,10 @@ def _check(key, value, rule):
     if rule == "thrust_rule":
         if value not in layout.THRUST_RULES:
             raise ConfigError(key, value, f"must be one of {sorted(layout.THRUST_RULES)}")
+        return
+    if rule == "integrator":
+        if value not in layout.INTEGRATORS:
+            raise ConfigError(key, value, f"must be one of {sorted(layout.INTEGRATORS)}")
         return
     if rule == "atmosphere":
         if value not in layout.ATMOSPHERES:
@@ -281,6 +286,7 @@ def pack(section, throttle_ref=None):
     p[layout.RHO] = cfg["rho"]
     p[layout.G] = cfg["g"]
     p[layout.ATMOSPHERE] = layout.ATMOSPHERES[cfg["atmosphere"]]
+    p[layout.INTEGRATOR] = layout.INTEGRATORS[cfg["integrator"]]
     p[layout.H_REF] = cfg["trim"]["altitude"]
     geo = cfg["geometry"]
     p[layout.S], p[layout.B], p[layout.C], p[layout.E_OSWALD] = (

@@ -28,8 +28,13 @@ from numba import njit
 
 from ..cache import drop_stale_kernels
 from .aerosonde import forces_moments
+from .dop853_tableau import A as _DOP_A
+from .dop853_tableau import B as _DOP_B
+from .dop853_tableau import C as _DOP_C
 from .params import (
     AIRSPEED_REF,
+    INTEGRATOR,
+    INTEGRATORS,
     JX,
     JXZ,
     JY,
@@ -76,6 +81,8 @@ __all__ = [
     "simulate_samples",
     "step",
 ]
+
+_DOP853 = INTEGRATORS["dop853"]
 
 DOMAIN_OK = 0
 DOMAIN_NAN = 1
@@ -275,8 +282,13 @@ def closed_derivatives(t, x, u_cmd, params, wind, out):
 
 @njit(cache=True)
 def step(t, x, u_cmd, params, wind, T, n_sub):
-    """Integrate :func:`closed_derivatives` over one sampling period ``T`` with ``n_sub``
-    classical RK4 substeps.
+    """Integrate :func:`closed_derivatives` over one sampling period ``T`` in ``n_sub`` fixed
+    steps of the plant's integrator (``plant.integrator``).
+
+    - ``dop853`` (the default): Dormand and Prince's eighth-order Runge-Kutta method, 12
+      right-hand sides a step (:mod:`msev_cli.plant.dop853_tableau`). Five steps per 0.5 s sample
+      (60 right-hand sides) are more accurate than 50 RK4 steps (200): docs/aircraft.md.
+    - ``rk4``: the classical fourth-order method, 4 right-hand sides a step.
 
     Parameters
     ----------
@@ -295,13 +307,21 @@ def step(t, x, u_cmd, params, wind, T, n_sub):
     T : float
         Sampling period [s].
     n_sub : int
-        Number of RK4 substeps, ``h = T / n_sub``.
+        Number of steps, ``h = T / n_sub``.
 
     Returns
     -------
     x_next : ndarray, shape (12,)
         State at ``t + T``. Check it with :func:`domain_error`.
     """
+    if params[INTEGRATOR] == _DOP853:
+        return _dop853(t, x, u_cmd, params, wind, T, n_sub)
+    return _rk4(t, x, u_cmd, params, wind, T, n_sub)
+
+
+@njit(cache=True)
+def _rk4(t, x, u_cmd, params, wind, T, n_sub):
+    """``n_sub`` classical RK4 steps of :func:`closed_derivatives` over ``T``."""
     h = T / n_sub
     xs = x.copy()
     tmp = np.empty(N_STATES)
@@ -323,6 +343,32 @@ def step(t, x, u_cmd, params, wind, T, n_sub):
         closed_derivatives(ti + h, tmp, u_cmd, params, wind, k4)
         for j in range(N_STATES):
             xs[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+    return xs
+
+
+@njit(cache=True)
+def _dop853(t, x, u_cmd, params, wind, T, n_sub):
+    """``n_sub`` fixed steps of the eighth-order Dormand-Prince method of
+    :func:`closed_derivatives` over ``T``: x ← x + h Σ bᵢkᵢ, kᵢ = f(t + cᵢh, x + h Σⱼ aᵢⱼkⱼ)."""
+    h = T / n_sub
+    stages = _DOP_C.size
+    xs = x.copy()
+    tmp = np.empty(N_STATES)
+    k = np.empty((stages, N_STATES))
+    for i in range(n_sub):
+        ti = t + i * h
+        for s in range(stages):
+            for j in range(N_STATES):
+                acc = 0.0
+                for r in range(s):
+                    acc += _DOP_A[s, r] * k[r, j]
+                tmp[j] = xs[j] + h * acc
+            closed_derivatives(ti + _DOP_C[s] * h, tmp, u_cmd, params, wind, k[s])
+        for j in range(N_STATES):
+            acc = 0.0
+            for s in range(stages):
+                acc += _DOP_B[s] * k[s, j]
+            xs[j] += h * acc
     return xs
 
 

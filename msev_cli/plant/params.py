@@ -98,16 +98,19 @@ PHI_CMD_MAX = 73
 MIN_AIRSPEED = 74
 MAX_THETA = 75
 MAX_ALPHA = 76
+# Integrator of one sample
+INTEGRATOR = 77
 
-N_PARAMS = 77
+N_PARAMS = 78
 
 THRUST_RULES = {"fixed": 0, "autothrottle": 1}
 ATMOSPHERES = {"constant": 0, "isa": 1}
+INTEGRATORS = {"rk4": 0, "dop853": 1}
 
 PARAM_INDEX = {
     name: value
     for name, value in dict(globals()).items()
-    if name.isupper() and isinstance(value, int) and name != "N_PARAMS"
+    if name.isupper() and isinstance(value, int) and name not in ("N_PARAMS",)
 }
 """Name -> index of every entry of the parameter vector."""
 
