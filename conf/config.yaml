@@ -21,6 +21,10 @@ horizon: 4             # N, prediction horizon of the nominal control, eq. (31)
 progress: true         # progress bars on a terminal (always quiet when output is not a terminal)
 cache_dir: runs/.cache # nominal-control cache
 resume: false          # skip a job whose directory already holds a complete log of the same config
+log: full              # full: every dataset; light: the metrics and the series of the report's figures
+montecarlo:            # many seeds in one job, on warm workers: msev run montecarlo.seeds=1000
+  seeds: 0             # how many, from `seed` on; 0: one run
+  jobs: -1             # worker processes; -1: every core
 
 max_error: 1000.0      # |tracking error| beyond this (output units: m) stops a case as diverged
 
@@ -48,7 +52,7 @@ hydra:
       override_dirname:
         kv_sep: "="
         item_sep: ","
-        exclude_keys: [resume, progress, cache_dir]
+        exclude_keys: [resume, progress, cache_dir, montecarlo.jobs]
   run:
     dir: runs/${now:%Y-%m-%d_%H-%M-%S}
   sweep:

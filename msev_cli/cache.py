@@ -76,6 +76,7 @@ KERNEL_PACKAGES = {
     "plant": (),
     "trajectory": (),
     "nominal": ("plant", "trajectory"),
+    "controllers": (),
     "estimation.py": (),  # top-level modules with kernels of their own only
     "innovations.py": (),
 }
@@ -109,6 +110,12 @@ def kernel_sources(kernel) -> list[Path]:
             f"compiled kernel {kernel.py_func.__qualname__!r} is in msev_cli/{home}, which "
             f"msev_cli.cache.KERNEL_PACKAGES does not list"
         )
+    return package_sources(home)
+
+
+def package_sources(home) -> list[Path]:
+    """The :func:`compiled_sources` that the kernels of ``home`` (a key of
+    :data:`KERNEL_PACKAGES`) can inline: its own and those of the packages it calls."""
     return compiled_sources((home, *KERNEL_PACKAGES[home]))
 
 

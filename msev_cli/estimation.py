@@ -18,7 +18,7 @@ Order of work at step k (:meth:`PseudoLinearRegression.update` then
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numba
 import numpy as np
@@ -150,7 +150,6 @@ class PseudoLinearRegression:
     residual: str = "posterior"
     max_trace: float | None = None
     reset_trace: float | None = None
-    events: EstimatorEvents = field(default_factory=EstimatorEvents)
 
     def __post_init__(self):
         n = self.order
@@ -162,6 +161,21 @@ class PseudoLinearRegression:
         self._u = np.zeros(n)  # u(k-1) ... u(k-n)
         self._e = np.zeros(n)  # ê(k-1) ... ê(k-n)
         self._events = np.zeros(2, dtype=np.int64)  # trace clips, covariance resets
+        off = -1.0
+        # the kernel's options, in its order (y(k) and adapt go between them)
+        self._state = (self.theta, self.P, self._y, self._u, self._e)
+        self._options = (
+            float(self.forgetting), self.residual == "posterior",
+            off if self.max_trace is None else float(self.max_trace),
+            off if self.reset_trace is None else float(self.reset_trace),
+            float(self.p0), self._events,
+        )  # fmt: skip
+
+    @property
+    def events(self) -> EstimatorEvents:
+        """The safeguard events counted so far."""
+        clips, resets = (int(v) for v in self._events)
+        return EstimatorEvents(covariance_resets=resets, trace_clips=clips)
 
     def regressor(self) -> np.ndarray:
         """Eq. (11): the regression vector Z(k) from the stored history (:func:`regressor`)."""
@@ -174,16 +188,7 @@ class PseudoLinearRegression:
         With ``adapt=False`` the estimate is held (a fixed-parameter model) and only the
         prediction error and residual are computed, so that the history stays consistent.
         """
-        off = -1.0
-        eps = rels_update(
-            self.theta, self.P, self._y, self._u, self._e, float(y), bool(adapt),
-            float(self.forgetting), self.residual == "posterior",
-            off if self.max_trace is None else float(self.max_trace),
-            off if self.reset_trace is None else float(self.reset_trace),
-            float(self.p0), self._events,
-        )  # fmt: skip
-        self.events.trace_clips, self.events.covariance_resets = (int(v) for v in self._events)
-        return eps
+        return rels_update(*self._state, float(y), bool(adapt), *self._options)
 
     def record_input(self, u: float) -> None:
         """Store the input u(k) actually applied, for the regressors of later steps."""

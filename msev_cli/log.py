@@ -23,6 +23,7 @@ from .errors import LogError
 # libyaml's loader when PyYAML has it: 3 ms for a run's config against 20 ms for the pure-Python
 # one (a sweep's summary and a report read the config of every log).
 _YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+_YAML_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)  # the same text, 3-4x faster
 
 SCHEMA = "msev-log"
 SCHEMA_VERSION = 1
@@ -262,6 +263,22 @@ def read_log(path, *, data=True) -> RunLog:
     return log
 
 
+def holds_complete_log(directory, config, ignore=()) -> bool:
+    """True when ``directory/log.h5`` is a complete log of ``config``, the top-level keys in
+    ``ignore`` aside (``resume``, ``progress``, ``cache_dir``: they do not change results); what
+    ``resume=true`` skips."""
+    path = Path(directory) / LOG_NAME
+    if not path.is_file():
+        return False
+    try:
+        old = read_log(path, data=False)
+    except LogError:
+        return False
+    mine = {k: v for k, v in config.items() if k not in ignore}
+    theirs = {k: v for k, v in old.config.items() if k not in ignore}
+    return old.complete and mine == theirs
+
+
 def _natural_key(path):
     """Sort key that orders the numbers in a path by value: ``seed=2`` before ``seed=10``."""
     parts = re.split(r"(\d+(?:\.\d+)?)", str(path))
@@ -284,4 +301,4 @@ def find_logs(path) -> list[Path]:
 
 def config_to_yaml(config: Mapping) -> str:
     """The configuration as YAML text, keys in their given order."""
-    return yaml.safe_dump(dict(config), sort_keys=False)
+    return yaml.dump(dict(config), Dumper=_YAML_DUMPER, sort_keys=False)

@@ -33,14 +33,21 @@ __all__ = ["KEYS", "RESIDUALS", "check_keys", "is_hydra_key", "top_level_keys", 
 #: sections (``SECTIONS`` of its module). ``paper`` belongs to ``+experiment=paper``.
 RUN_KEYS = {
     "T", "samples", "seed", "cases", "horizon", "progress", "cache_dir", "resume", "max_error",
-    "noise", "plant", "truth", "model", "controller", "paper",
+    "noise", "plant", "truth", "model", "controller", "paper", "log", "montecarlo",
 }  # fmt: skip
 
 #: Every key of the sections checked here, per section (``controller`` is the registry's).
 KEYS = {
     "model": {"order", "p0", "theta0", "forgetting", "residual", "max_trace", "reset_trace"},
     "noise": {"var"},
+    "montecarlo": {"seeds", "jobs"},
 }
+
+#: ``log``: every dataset, or the metrics and the series that the report's figures need.
+LOG_LEVELS = ("full", "light")
+
+#: ``montecarlo`` of a single run (the defaults of conf/config.yaml).
+MONTECARLO_OFF = {"seeds": 0, "jobs": -1}
 
 RESIDUALS = ("posterior", "prior")
 
@@ -90,6 +97,15 @@ def _validate_model(section):
     return model
 
 
+def _validate_montecarlo(section):
+    mc = {**MONTECARLO_OFF, **as_mapping("montecarlo", section or {})}
+    mc["seeds"] = as_int("montecarlo.seeds", mc["seeds"], minimum=0)
+    mc["jobs"] = as_int("montecarlo.jobs", mc["jobs"], minimum=-1)
+    if mc["jobs"] == 0:
+        raise ConfigError("montecarlo.jobs", 0, "must be -1 (every core) or an integer >= 1")
+    return mc
+
+
 def _validate_cases(cases):
     names = controllers.case_names()
     rule = f"must be a non-empty list of {', '.join(names)}"
@@ -130,6 +146,8 @@ def validate(cfg: Mapping) -> dict:
     out["horizon"] = as_int("horizon", cfg.get("horizon"), 1)
     out["progress"] = as_bool("progress", cfg.get("progress", False))
     out["resume"] = as_bool("resume", cfg.get("resume", False))
+    out["log"] = as_choice("log", cfg.get("log", "full"), LOG_LEVELS)
+    out["montecarlo"] = _validate_montecarlo(cfg.get("montecarlo"))
     out["model"] = model = _validate_model(cfg.get("model"))
     controller = as_mapping("controller", cfg.get("controller"))
     out["controller"] = controllers.validate(controller, model["order"])

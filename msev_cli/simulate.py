@@ -35,6 +35,11 @@ LOOP_DATASETS = (
 )
 
 
+#: The per-case datasets that a ``log=light`` log keeps: the series of the report's figures
+#: (every run-level group, the metrics and the attributes are kept too; docs/log-format.md).
+LIGHT_DATASETS = ("tracking_error", "du", "theta", "time_constant")
+
+
 def stream(seed, purpose):
     """The random stream of one purpose ("measurement", "plant", "excitation", "turbulence", ...).
 
@@ -123,12 +128,18 @@ def run_case(
     status, failed_step, reason = "complete", -1, ""
     spent, steps = 0.0, 0
     clock = time.perf_counter
-    for k in tqdm(range(K), desc=controller.name, disable=not progress, leave=False):
+    # the loop runs millions of times in a study: its arrays are looked up once
+    y_log, u_log, du_log, e_log = (arr[name] for name, _ in LOOP_DATASETS)
+    per_step = [(d.name, arr[d.name]) for d in per_step]
+    bound = float("inf") if du_max is None else du_max
+    limit = float("inf") if max_error is None else max_error
+    ks = tqdm(range(K), desc=controller.name, leave=False) if progress else range(K)
+    for k in ks:
         try:
             y_true = plant.output(k)
             if not np.isfinite(y_true):
                 raise SimulationFailure(k, "non-finite plant output")
-            if max_error is not None and abs(y_true) > max_error:
+            if abs(y_true) > limit:
                 raise SimulationFailure(
                     k, f"|tracking error| {abs(y_true):.4g} exceeds max_error {max_error:g}"
                 )
@@ -138,8 +149,8 @@ def run_case(
             spent += clock() - start
             if not np.isfinite(du):
                 raise SimulationFailure(k, "non-finite control correction")
-            if du_max is not None and abs(du) > du_max:
-                du = float(np.clip(du, -du_max, du_max))
+            if abs(du) > bound:
+                du = bound if du > 0 else -bound
                 clips += 1
             u = plant.apply(k, du + excitation[k])
             start = clock()
@@ -153,9 +164,9 @@ def run_case(
             status, failed_step, reason = "failed", k, f"{type(exc).__name__}: {exc}"
             break
         diag = controller.diagnostics()
-        arr["y"][k], arr["u_dev"][k], arr["du"][k], arr["tracking_error"][k] = y, u, du, y_true
-        for d in per_step:
-            arr[d.name][k] = diag[d.name]
+        y_log[k], u_log[k], du_log[k], e_log[k] = y, u, du, y_true
+        for name, values in per_step:
+            values[k] = diag[name]
     arr.update(plant.arrays())
     arr.update(controller.finish(arr, T))
     events = {**controller.events(), "du_clips": clips}
@@ -229,11 +240,16 @@ def run(config, progress=False):
 
 
 def log_contents(result: RunResult):
-    """Datasets and group attributes of the log of ``result`` (see docs/log-format.md)."""
+    """Datasets and group attributes of the log of ``result`` (see docs/log-format.md), at the
+    configuration's ``log`` level: ``full``, or ``light`` (per case, :data:`LIGHT_DATASETS`
+    only)."""
+    light = result.config.get("log", "full") == "light"
     data = {"time": (result.time, "s")}
     gattrs = {"cases": {"order": [c.name for c in result.cases]}, "metrics": {}}
     for case in result.cases:
         for key, value in case.arrays.items():
+            if light and key not in LIGHT_DATASETS:
+                continue
             units = case.units.get(key)
             data[f"cases/{case.name}/{key}"] = value if units is None else (value, units)
         for key, value in case.metrics.items():

@@ -41,9 +41,13 @@ def test_a_kernel_depends_on_its_own_package_and_the_packages_it_calls():
     # the estimator's and the predictor's kernels are self-contained: their own file only
     for module in ("estimation.py", "innovations.py"):
         assert cache.kernel_sources(fake_kernel("x", module)) == [PKG / module]
-    assert set(cache.compiled_sources()) == {*nominal, PKG / "estimation.py",
-                                             PKG / "innovations.py"}  # fmt: skip
-    # so an edit of the nominal or trajectory package leaves the plant's fingerprint alone
+    assert cache.kernel_sources(fake_kernel("x", "controllers/msev.py")) == sources("controllers")
+    assert set(cache.compiled_sources()) == {*nominal, *sources("controllers"),
+                                             PKG / "estimation.py", PKG / "innovations.py"}  # fmt: skip
+    assert cache.package_sources("nominal") == nominal
+    # so an edit of the nominal or trajectory package leaves the plant's fingerprint alone, and
+    # an edit of the controllers the nominal control's
+    assert not set(sources("controllers")) & set(nominal)
     assert not set(sources("nominal", "trajectory")) & set(sources("plant"))
     # a kernel outside the listed packages is an error, not a silently unguarded cache
     with pytest.raises(ValueError, match="KERNEL_PACKAGES"):

@@ -400,7 +400,7 @@ def test_the_cache_format_and_the_code_are_in_the_key(aerosonde, short, monkeypa
     monkeypatch.setattr(store, "CACHE_FORMAT", store.CACHE_FORMAT + 1)
     assert nm.cache_key(aerosonde, short, T, 8, 2, defaults) != key
     monkeypatch.undo()
-    monkeypatch.setattr(store, "code_fingerprint", lambda: "0" * 64)
+    monkeypatch.setattr(store, "code_fingerprint", lambda files: "0" * 64)
     assert nm.cache_key(aerosonde, short, T, 8, 2, defaults) != key
 
 

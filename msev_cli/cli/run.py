@@ -34,6 +34,7 @@ def _task(cfg):
     from hydra.types import RunMode
     from omegaconf import OmegaConf
 
+    from ..log import holds_complete_log
     from ..schema import validate
     from ..simulate import execute
 
@@ -58,9 +59,11 @@ def _task(cfg):
     overrides = list(hc.overrides.task)
     # the keys left out of a job's directory name do not change its results either
     ignore = set(hc.job.config.override_dirname.exclude_keys)
-    if config.get("resume") and _complete_log_exists(hc.runtime.output_dir, config, ignore):
+    if config.get("resume") and holds_complete_log(hc.runtime.output_dir, config, ignore):
         log.info("msev: skipped %s: a complete log with this config exists", hc.runtime.output_dir)
         return "complete"
+    if config["montecarlo"]["seeds"]:
+        return _montecarlo(config, hc.runtime.output_dir, progress, overrides, multirun)
     path, status, error = execute(config, hc.runtime.output_dir, progress, overrides)
     if not multirun:
         _print_summary(path)
@@ -71,6 +74,42 @@ def _task(cfg):
         if not multirun:
             sys.exit(1)
     return status
+
+
+def _montecarlo(config, out_dir, progress, overrides, multirun):
+    """``montecarlo.seeds=N``: the job's seeds on warm workers (:mod:`msev_cli.montecarlo`), one
+    log per seed under ``out_dir``; then, for a single job, the table and the failed seeds, as
+    after a sweep (a sweep prints its own)."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    from ..montecarlo import run_seeds
+    from .sweep import print_failures, print_sweep
+
+    key = "hydra.sweep.dir" if multirun else "hydra.run.dir"
+    left = f"to run only the seeds left: the same command with {key}=... resume=true"
+    try:
+        results = run_seeds(config, out_dir, overrides=overrides, progress=progress)
+    except KeyboardInterrupt:
+        print(f"msev: interrupted; the seeds' logs so far are in {out_dir}; {left}",
+              file=sys.stderr)  # fmt: skip
+        raise
+    except BrokenProcessPool as exc:
+        print(f"msev: the Monte Carlo run stopped: a worker process died ({first_line(exc)}); "
+              f"the seeds' logs so far are in {out_dir}; {left}", file=sys.stderr)  # fmt: skip
+        if not multirun:
+            sys.exit(1)
+        return "failed"
+    failed = sum(status != "complete" for *_, status, _ in results)
+    skipped = config["montecarlo"]["seeds"] - len(results)
+    if skipped:
+        log.info("msev: skipped %d seed(s): complete logs of their config exist", skipped)
+    log.info("msev: wrote %d seed log(s) under %s (%d failed)", len(results), out_dir, failed)
+    if not multirun:
+        print_sweep(out_dir)
+        print_failures(out_dir)
+        if failed:
+            sys.exit(1)
+    return "failed" if failed else "complete"
 
 
 def _print_summary(path):
@@ -84,25 +123,6 @@ def _print_summary(path):
         return
     if log.cases:
         print(run_summary(log), flush=True)
-
-
-def _complete_log_exists(out_dir, config, ignore=("resume",)):
-    """True when ``out_dir/log.h5`` is a complete log of the same configuration, keys in
-    ``ignore`` (``resume``, ``progress``, ``cache_dir``: they do not change results) aside."""
-    from pathlib import Path
-
-    from ..log import LOG_NAME, read_log
-
-    path = Path(out_dir) / LOG_NAME
-    if not path.is_file():
-        return False
-    try:
-        old = read_log(path, data=False)
-    except MsevError:
-        return False
-    mine = {k: v for k, v in config.items() if k not in ignore}
-    theirs = {k: v for k, v in old.config.items() if k not in ignore}
-    return old.complete and mine == theirs
 
 
 def _hydra_app():

@@ -8,7 +8,14 @@ from hydra.experimental.callback import Callback
 
 from ..errors import MsevError
 
-__all__ = ["LAUNCHER_MODULES", "SweepSummary", "sweep_failures", "sweep_stopped"]
+__all__ = [
+    "LAUNCHER_MODULES",
+    "SweepSummary",
+    "print_failures",
+    "print_sweep",
+    "sweep_failures",
+    "sweep_stopped",
+]
 
 #: Set by :class:`SweepSummary` and read by ``msev run``: the sweep directory, and whether a job
 #: of the last sweep failed.
@@ -31,7 +38,7 @@ def sweep_failures(paths):
     return failures
 
 
-def _print_failures(sweep_dir):
+def print_failures(sweep_dir):
     """Print the failed jobs below ``sweep_dir``; return (number of logs, number failed)."""
     from ..log import find_logs
 
@@ -58,13 +65,13 @@ class SweepSummary(Callback):
         state["sweep_dir"] = str(config.hydra.sweep.dir)
 
     def on_multirun_end(self, config, **kwargs):
-        _print_sweep(config.hydra.sweep.dir)
-        _, failed = _print_failures(config.hydra.sweep.dir)
+        print_sweep(config.hydra.sweep.dir)
+        _, failed = print_failures(config.hydra.sweep.dir)
         if failed:
             state["sweep_failed"] = True
 
 
-def _print_sweep(sweep_dir):
+def print_sweep(sweep_dir):
     """The sweep's table on stdout (see :mod:`msev_cli.cli.summary`)."""
     from pathlib import Path
 
@@ -90,7 +97,7 @@ def sweep_stopped(reason, n_jobs):
     sweep_dir = state.get("sweep_dir")
     if sweep_dir is None:
         return
-    logs, failed = _print_failures(sweep_dir)
+    logs, failed = print_failures(sweep_dir)
     missing = max(n_jobs - logs, 0)
     print(
         f"msev: {logs - failed} of {n_jobs} job(s) complete, {failed} failed, {missing} without a "

@@ -8,8 +8,10 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
+from ..cache import drop_stale_kernels
 from ..validators import as_float
 from .base import Case, Law
 from .self_tuning import (
@@ -53,10 +55,9 @@ def msev_gain(phi, psi, W, S, U):
     psi = np.asarray(psi, dtype=float)
     W = np.asarray(W, dtype=float)
     if psi.ndim == 1 and np.ndim(U) == 0:  # one input: the denominator is a scalar
-        S = np.asarray(S, dtype=float)
-        w_psi = W @ psi
-        denom = float(psi @ w_psi + U + 2.0 * (psi @ S))
-        return -(w_psi @ phi + S @ phi) / denom, denom
+        gain = np.empty(len(psi))
+        denom = _single_input_gain(phi, psi, W, np.asarray(S, dtype=float), float(U), gain)
+        return gain, denom
     psi2 = psi.reshape(len(psi), -1)
     s2 = np.asarray(S, dtype=float).reshape(psi2.shape)
     u2 = np.atleast_2d(np.asarray(U, dtype=float))
@@ -66,6 +67,28 @@ def msev_gain(phi, psi, W, S, U):
     if psi.ndim == 1:
         return gain[0], float(denom[0, 0])
     return gain, denom
+
+
+@numba.njit(cache=True)
+def _single_input_gain(phi, psi, W, S, U, gain):
+    """:func:`msev_gain` for one input, into ``gain`` (compiled; it runs at every step of an
+    adaptive case): M = −(WΨ + S)ᵀΦ / (ΨᵀWΨ + U + 2ΨᵀS); returns the denominator."""
+    n = psi.size
+    denom = U
+    for i in range(n):
+        w_psi = 0.0
+        for j in range(n):
+            w_psi += W[i, j] * psi[j]
+        denom += psi[i] * (w_psi + 2.0 * S[i])
+    for j in range(n):
+        total = 0.0
+        for i in range(n):
+            w_psi = 0.0
+            for m in range(n):
+                w_psi += W[i, m] * psi[m]
+            total += (w_psi + S[i]) * phi[i, j]
+        gain[j] = -total / denom
+    return denom
 
 
 class MSEVController(SelfTuningController):
@@ -88,12 +111,15 @@ class MSEVController(SelfTuningController):
         super().__init__(name, order, **options)
         self._W, self._S = np.diag(np.asarray(W, dtype=float)), np.asarray(S, dtype=float)
         self._U = float(U)
+        self._eye = np.eye(self.order)
         self.denominator_min = denominator_min
 
     def gain(self, phi, psi, gamma):
-        # acting on z(k) = E{x(k+1) | Y(k)} − Ψu(k), the minimiser of (2b) has Φ replaced by I
-        gain, denom = msev_gain(np.eye(self.order) if self.current else phi, psi, self._W,
-                                self._S, self._U)  # fmt: skip
+        # acting on z(k) = E{x(k+1) | Y(k)} − Ψu(k), the minimiser of (2b) has Φ replaced by I;
+        # msev_gain's compiled kernel, called directly: it runs at every step of an adaptive case
+        gain = np.empty(self.order)
+        denom = _single_input_gain(self._eye if self.current else phi, psi, self._W, self._S,
+                                   self._U, gain)  # fmt: skip
         guarded = self.denominator_min is not None and not denom > self.denominator_min
         if guarded:
             gain = np.zeros(self.order)
@@ -141,3 +167,7 @@ LAW = Law(
     build=_build,
     controller=MSEVController,
 )  # fmt: skip
+
+
+# numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
+drop_stale_kernels(_single_input_gain)

@@ -174,6 +174,7 @@ class SelfTuningController(Controller):
             projected = False
             if self.project_d:
                 d, projected = inn.stabilize_polynomial(d)
+            # new arrays: a law may keep the model it was given
             phi, psi, gamma = np.empty((n, n)), np.empty(n), np.empty(n)
             inn.observer_form_into(a, b, d, phi, psi, gamma)
             gain, flags = self.gain(phi, psi, gamma)

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..cache import atomic_savez, code_fingerprint, content_key, load_npz
+from ..cache import atomic_savez, code_fingerprint, content_key, load_npz, package_sources
 from .result import NominalResult, check_feasibility
 from .search import plant_substeps, run_search
 
@@ -80,9 +80,10 @@ def cache_key(aircraft, trajectory, T, samples, horizon, nominal):
 
     The key hashes: the cache format :data:`CACHE_FORMAT`; the plant (parameter vector, substeps,
     its configuration mapping when the aircraft exposes ``.config``); a fingerprint of the source
-    code of the compiled kernels (:func:`msev_cli.cache.code_fingerprint`: the plant, trajectory
-    and nominal packages); the validated trajectory section; T; N; K; and the optimiser settings
-    (:data:`OPTIMISER_KEYS` of the nominal section). ``infeasible_run`` and ``on_infeasible`` are
+    code of the compiled kernels it runs (:func:`msev_cli.cache.code_fingerprint` of the nominal,
+    plant and trajectory packages: an edit of the controllers leaves the cache valid); the
+    validated trajectory section; T; N; K; and the optimiser settings (:data:`OPTIMISER_KEYS` of
+    the nominal section). ``infeasible_run`` and ``on_infeasible`` are
     not in it: they are applied to the cached arrays after loading.
 
     Parameters
@@ -105,7 +106,7 @@ def cache_key(aircraft, trajectory, T, samples, horizon, nominal):
     payload = {
         "format": CACHE_FORMAT,
         "plant": _plant_identity(aircraft, T),
-        "code": code_fingerprint(),
+        "code": code_fingerprint(package_sources("nominal")),
         "trajectory": _plain(trajectory.config),
         "T": repr(T),
         "horizon": horizon,

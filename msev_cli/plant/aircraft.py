@@ -28,6 +28,10 @@ from .trim import trim
 __all__ = ["Aircraft", "ForcesMoments"]
 
 
+#: The wind of a step without one (the kernels read their wind, and never write it).
+_CALM = np.zeros(3)
+
+
 def _substeps(T, dt_sub):
     """``ceil(T / dt_sub)``, at least 1, for a checked ``T``."""
     return max(1, math.ceil(float(T) / dt_sub - 1e-9))
@@ -88,7 +92,7 @@ class Aircraft:
         self.saturation = float(params[SATURATION])
         self.dt_sub = float(config["dt_sub"])
         self.sample_time = float(sample_time)
-        self.n_sub = _substeps(sample_time, self.dt_sub)
+        self.n_sub = self.n_substeps(sample_time)
         self.trim_point = trim_point
 
     # ------------------------------------------------------------------ construction
@@ -151,13 +155,15 @@ class Aircraft:
     # ------------------------------------------------------------------ helpers
     @staticmethod
     def _vec(value, n, name):
+        if type(value) is np.ndarray and value.shape == (n,) and value.dtype == np.float64:
+            return value if value.flags.c_contiguous else value.copy()  # the loop's own arrays
         arr = np.asarray(value, dtype=float).reshape(-1)
         if arr.shape != (n,):
             raise ValueError(f"{name} must have {n} elements, got shape {np.shape(value)}")
         return np.ascontiguousarray(arr)
 
     def _wind(self, wind):
-        return np.zeros(3) if wind is None else self._vec(wind, 3, "wind")
+        return _CALM if wind is None else self._vec(wind, 3, "wind")
 
     def _throttle(self, throttle):
         return self.throttle_ref if throttle is None else float(throttle)
@@ -283,8 +289,10 @@ class Aircraft:
         -------
         ndarray, shape (12,)
         """
-        T = self.sample_time if T is None else T
-        n_sub = self.n_substeps(T)
+        if T is None or T == self.sample_time:  # checked when the aircraft was built
+            T, n_sub = self.sample_time, self.n_sub
+        else:
+            n_sub = self.n_substeps(T)
         x = self._vec(x, N_STATES, "x")
         u_cmd = self._vec(u_cmd, N_INPUTS, "u_cmd")
         x1 = integrate.step(float(t), x, u_cmd, self.params, self._wind(wind), float(T), n_sub)

@@ -108,12 +108,35 @@ def true_aircraft_section(plant, mismatch):
     return section
 
 
+#: What :func:`prepare` prepared in this process, by the content of the sections it reads: a
+#: Monte Carlo worker prepares its experiment once for all its seeds.
+_PREPARED: dict = {}
+
+#: The sections and keys of a configuration that what :func:`prepare` returns depends on.
+PREPARED_FROM = ("plant", "truth", "mismatch", "trajectory", "nominal", "prior", "T", "samples",
+                 "horizon", "cache_dir")  # fmt: skip
+
+
 def prepare(config, progress=False):
     """Model and true aircraft, trajectory, nominal control, prior model and linearisation.
 
     Returns a dict with ``model``, ``true``, ``trajectory``, ``nominal``, ``nominal_hit``,
-    ``theta_prior``, ``time_constant`` (linearised), ``prior_hit``.
+    ``theta_prior``, ``time_constant`` (linearised), ``prior_hit``, and ``open_loop_steps``, the
+    memory of the integrated steps that :class:`AircraftLoopPlant` reuses. What it returns is
+    kept for the process (keyed by the content of :data:`PREPARED_FROM` and ``model.order``), and
+    returned again for the same configuration; nothing in it is changed by a run.
     """
+    from ..cache import content_key
+
+    key = content_key([config.get(k) for k in PREPARED_FROM] + [config["model"]["order"]])
+    if key not in _PREPARED:
+        if len(_PREPARED) >= 4:
+            _PREPARED.clear()
+        _PREPARED[key] = _prepare(config, progress)
+    return _PREPARED[key]
+
+
+def _prepare(config, progress):
     from .. import prior
     from ..errors import SimulationFailure
     from ..nominal import cache_key, load_or_compute_nominal
@@ -145,6 +168,7 @@ def prepare(config, progress=False):
         "theta_prior": theta,
         "time_constant": tau,
         "prior_hit": prior_hit,
+        "open_loop_steps": {},
     }
 
 
@@ -164,6 +188,7 @@ def build(config, progress=False):
         ref["true"], ref["nominal"], config["T"], config["mismatch"]["altitude_offset"], turbulence
     )
     plant.theta_prior = ref["theta_prior"]
+    plant.step_memory = ref["open_loop_steps"]
     nominal = ref["nominal"]
     plant.groups = {
         "nominal/x": (nominal.x, "SI (state order of eq. 29)"),
@@ -215,6 +240,9 @@ class AircraftLoopPlant(LoopPlant):
         self.theta_prior = None
         self._first_gust = None
         self._notes = []
+        #: step k -> (bytes of x(k) and u(k), x(k+1)) of an uncorrected step without gusts: the open loop's
+        #: flight, the same for every seed, integrated once per process (see :meth:`apply`)
+        self.step_memory = {}
 
     def prior(self, order, adapts):
         return self.theta_prior
@@ -246,9 +274,25 @@ class AircraftLoopPlant(LoopPlant):
             # the filters are scaled with the airspeed: body velocity relative to the last gust
             air = x[:3] - (self._gust[k - 1] if k else 0.0)
             self._gust[k] = self._turb.step(float(np.linalg.norm(air)), float(-x[st.Z]))
-        self._x[k + 1] = self.aircraft.step(k * self.T, x, u, wind=self._gust[k], T=self.T)
+            self._x[k + 1] = self.aircraft.step(k * self.T, x, u, wind=self._gust[k], T=self.T)
+        else:
+            self._x[k + 1] = self._calm_step(k, x, u, du)
         self._u[k] = u
         return float(u[st.DE] - self.nominal.u[k, st.DE])
+
+    def _calm_step(self, k, x, u, du):
+        """One step without gusts. An uncorrected step (Δu = 0) is remembered, and a step whose
+        state and input are bitwise those remembered for step k takes the remembered result:
+        the same numbers that integrating again would give, since the step is a function of
+        them alone (no gust, the same time kT and aircraft)."""
+        key = x.tobytes() + u.tobytes()
+        known = self.step_memory.get(k)
+        if known is not None and known[0] == key:
+            return known[1]
+        x_next = self.aircraft.step(k * self.T, x, u, T=self.T)
+        if du == 0.0:
+            self.step_memory[k] = (key, x_next)
+        return x_next
 
     def arrays(self):
         K = len(self._u)

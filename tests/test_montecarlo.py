@@ -1,0 +1,153 @@
+"""Monte Carlo mode (issue 15): many seeds in one job, each log that of ``msev run seed=S``."""
+
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from msev_cli.log import read_log
+
+#: A short aircraft experiment: the default cases and weights on 120 samples.
+AIRCRAFT = ["samples=120", "progress=false"]
+#: The known linear plant, short; with max_error=10 seeds 3 and 4 diverge, 5 and 6 do not.
+ARMAX = ["plant=armax", "samples=60", "model.order=2", "max_error=10", "progress=false"]
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    return str(tmp_path_factory.mktemp("cache"))
+
+
+def seed_logs(path):
+    return sorted(path.rglob("log.h5"), key=lambda p: int(p.parent.name.split("=")[1]))
+
+
+def assert_same_log(a, b):
+    la, lb = read_log(a), read_log(b)
+    assert la.config == lb.config
+    assert set(la.data) == set(lb.data)
+    for key in la.data:
+        np.testing.assert_array_equal(la.data[key], lb.data[key], err_msg=key)
+    # every attribute too, but the wall time per step and whether a cache was hit
+    volatile = {"step_seconds", "cache_hit", "prior_hit"}
+    assert set(la.group_attrs) == set(lb.group_attrs)
+    for group, attrs in la.group_attrs.items():
+        other = lb.group_attrs[group]
+        assert set(attrs) == set(other), group
+        for key in set(attrs) - volatile:
+            np.testing.assert_array_equal(attrs[key], other[key], err_msg=f"{group}@{key}")
+
+
+def test_every_seed_is_bitwise_the_single_run_of_that_seed(tmp_path, msev, cache):
+    # 4 seeds on 2 forked workers: the first runs in the parent, the others reuse its prepared
+    # experiment and the open loop's remembered steps
+    args = [*AIRCRAFT, f"cache_dir={cache}", "seed=7"]
+    proc = msev("run", "montecarlo.seeds=4", "montecarlo.jobs=2", *args, "hydra.run.dir=mc",
+                cwd=tmp_path)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    logs = seed_logs(tmp_path / "mc")
+    assert [p.parent.name for p in logs] == ["seed=7", "seed=8", "seed=9", "seed=10"]
+    assert "seed=10" in proc.stdout and "adaptive" in proc.stdout  # the sweep's table
+    for seed in (7, 10):
+        single = msev("run", *args, f"seed={seed}", f"hydra.run.dir=s{seed}", cwd=tmp_path)
+        assert single.returncode == 0, single.stderr
+        assert_same_log(
+            tmp_path / "mc" / f"seed={seed}" / "log.h5", tmp_path / f"s{seed}" / "log.h5"
+        )
+    # a seed's log is that of `msev run seed=S`: its stored overrides say so
+    overrides = read_log(logs[1], data=False).attrs["overrides"]
+    assert "seed=8" in overrides and not any(o.startswith("montecarlo") for o in overrides)
+    # and rerun repeats it
+    again = msev("rerun", str(logs[1].parent), "--out", "again", cwd=tmp_path)
+    assert again.returncode == 0, again.stderr
+    assert_same_log(logs[1], tmp_path / "again" / "log.h5")
+
+
+def test_a_diverging_seed_fails_alone_and_the_summary_names_it(tmp_path, msev):
+    proc = msev("run", *ARMAX, "seed=3", "montecarlo.seeds=4", "hydra.run.dir=mc", cwd=tmp_path)
+    assert proc.returncode == 1
+    statuses = [read_log(p, data=False).status for p in seed_logs(tmp_path / "mc")]
+    assert statuses == ["failed", "failed", "complete", "complete"]
+    assert "2 job(s) of the sweep failed" in proc.stderr and "seed=3" in proc.stderr
+    assert "max_error" in proc.stderr
+    report = msev("report", "mc", "--out", "rep", cwd=tmp_path)
+    assert report.returncode == 0, report.stderr
+    assert "failed" in report.stdout and "complete" in report.stdout
+
+
+def test_resume_runs_only_the_seeds_without_a_complete_log(tmp_path, msev):
+    args = ["run", *ARMAX, "max_error=1e6", "montecarlo.seeds=3", "hydra.run.dir=mc"]
+    assert msev(*args, cwd=tmp_path).returncode == 0
+    logs = seed_logs(tmp_path / "mc")
+    mtimes = [p.stat().st_mtime_ns for p in logs]
+    logs[1].unlink()
+    proc = msev(*args, "resume=true", "montecarlo.jobs=1", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "skipped 2 seed(s)" in proc.stderr and "wrote 1 seed log(s)" in proc.stderr
+    assert [p.stat().st_mtime_ns for p in (logs[0], logs[2])] == [mtimes[0], mtimes[2]]
+    assert read_log(logs[1], data=False).complete
+    # another config is not skipped
+    other = msev(*args, "resume=true", "noise.var=1", cwd=tmp_path)
+    assert other.returncode == 0 and "skipped" not in other.stderr, other.stderr
+
+
+def test_light_logs_keep_the_metrics_and_the_figures_series(tmp_path, msev, cache):
+    from msev_cli.simulate import LIGHT_DATASETS
+
+    args = [*AIRCRAFT, f"cache_dir={cache}"]
+    assert msev("run", *args, "hydra.run.dir=full", cwd=tmp_path).returncode == 0
+    proc = msev("run", *args, "log=light", "hydra.run.dir=light", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    full, light = read_log(tmp_path / "full" / "log.h5"), read_log(tmp_path / "light" / "log.h5")
+    kept = {
+        k for k in full.data if not k.startswith("cases/") or k.split("/")[-1] in LIGHT_DATASETS
+    }
+    assert set(light.data) == kept and len(kept) < len(full.data)
+    for key in kept:
+        np.testing.assert_array_equal(light.data[key], full.data[key], err_msg=key)
+    assert light.group_attrs["cases/adaptive"]["events_du_clips"] == full.group_attrs[
+        "cases/adaptive"]["events_du_clips"]  # fmt: skip
+    assert (tmp_path / "light" / "log.h5").stat().st_size < 0.6 * (
+        tmp_path / "full" / "log.h5").stat().st_size  # fmt: skip
+    # the report draws the closed-loop figures and the tables from it as from a full log
+    report = msev("report", "light", "--out", "rep", cwd=tmp_path)
+    assert report.returncode == 0, report.stderr
+    for name in ("tracking_error_adaptive", "correction_fixed", "estimated_a", "time_constants"):
+        assert list((tmp_path / "rep").rglob(f"*{name}*")), name
+
+
+@pytest.mark.parametrize(
+    ("override", "rule"),
+    [("montecarlo.seeds=-1", "montecarlo.seeds"), ("montecarlo.jobs=0", "montecarlo.jobs"),
+     ("log=tiny", "log"), ("+montecarlo.workers=2", "montecarlo.workers")],
+)  # fmt: skip
+def test_bad_monte_carlo_settings_stop_before_any_work(tmp_path, msev, override, rule):
+    proc = msev("run", *ARMAX, override, "hydra.run.dir=x", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr.startswith(f"msev: invalid config: {rule}=") and proc.stderr.count("\n") == 1
+    assert not (tmp_path / "x").exists()
+
+
+def test_ctrl_c_stops_the_workers_at_once_and_says_how_to_resume(tmp_path):
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "msev_cli", "run", *ARMAX, "max_error=1e6", "samples=20000",
+         "montecarlo.seeds=400", "montecarlo.jobs=2", "hydra.run.dir=mc"],
+        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    deadline = time.time() + 120
+    while not list((tmp_path / "mc").glob("seed=*/log.h5")) and time.time() < deadline:
+        time.sleep(0.2)
+    time.sleep(1.0)  # workers running
+    proc.send_signal(signal.SIGINT)
+    start = time.time()
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert time.time() - start < 5
+    assert "resume=true" in err and "Traceback" not in err, err
+    time.sleep(0.5)
+    logs = list((tmp_path / "mc").rglob("log.h5"))
+    assert 0 < len(logs) < 400 and all(read_log(p, data=False).complete for p in logs)
+    assert not list((tmp_path / "mc").rglob("*.tmp"))
