@@ -44,19 +44,24 @@ def only_axes(fig):
 
 
 def title(fig):
-    return fig.get_suptitle().replace("\n", " ")
+    """The caption of a figure (the report draws it as the title only with ``titles=True``)."""
+    return F.caption(fig)
 
 
-def test_fig03_plots_z_nominal_against_x(logs, h5):
+def test_fig03_plots_the_altitude_h_minus_z_nominal_upwards_against_x(logs, h5):
     log = logs["n4"]
     fig = F.fig03(log)
     ax = only_axes(fig)
     data = xy(ax)
     np.testing.assert_array_equal(data[:, 0], h5(log, "nominal/x")[:, 9])
-    np.testing.assert_array_equal(data[:, 1], h5(log, "nominal/z_desired"))
+    # h = -Z (NED's Z points down): the issue's change from Z on an inverted axis
+    np.testing.assert_array_equal(data[:, 1], -h5(log, "nominal/z_desired"))
+    assert (data[:, 1] > 0).all()  # the synthetic trajectory flies at Z < 0: positive altitude
     assert title(fig) == "Figure 3. Nominal trajectory"
-    assert ax.get_xlabel() == "X [m]" and ax.get_ylabel() == "Z [m]"
-    assert ax.yaxis_inverted()  # NED: a climb (more negative Z) goes up
+    assert ax.get_xlabel() == "X [m]" and ax.get_ylabel() == "altitude h = −Z [m]"
+    assert not ax.yaxis_inverted()  # a climb (more negative Z, more altitude) goes up
+    lo, hi = ax.get_ylim()
+    assert lo < data[:, 1].min() and data[:, 1].max() < hi
 
 
 @pytest.mark.parametrize(
@@ -166,11 +171,13 @@ def test_fig15_plots_the_v_component_of_the_gust(logs, h5):
 def test_every_figure_has_the_papers_size_and_fonts_of_at_least_9_pt(logs):
     for spec in F.FIGURES:
         log = F.select(spec, list(logs.values()))
-        fig = spec.draw(log)
+        fig = spec.draw(log, titles=True)  # the title's size too
         assert tuple(fig.get_size_inches()) == F.FIGSIZE, spec.name
         ax = fig.axes[0]
         sizes = [ax.xaxis.label.get_size(), ax.yaxis.label.get_size(), fig._suptitle.get_size()]
         sizes += [t.get_size() for t in ax.get_xticklabels() + ax.get_yticklabels()]
+        if ax.get_legend() is not None:
+            sizes += [t.get_size() for t in ax.get_legend().get_texts()]
         assert min(sizes) >= 9, spec.name
 
 
@@ -231,7 +238,7 @@ def test_any_plant_kind_with_a_nominal_trajectory_gets_the_aircraft_figures(tmp_
     assert F.select(F.FIGURES_BY_NUMBER[3], [armax, jsbsim]) is jsbsim
     ax = only_axes(F.fig03(jsbsim))
     np.testing.assert_array_equal(xy(ax)[:, 0], h5(jsbsim, "nominal/x")[:, 9])
-    np.testing.assert_array_equal(xy(ax)[:, 1], h5(jsbsim, "nominal/z_desired"))
+    np.testing.assert_array_equal(xy(ax)[:, 1], -h5(jsbsim, "nominal/z_desired"))  # h = -Z
     for number in (8, 9, 11, 13, 14):  # the log with a nominal trajectory first, as the aircraft
         assert F.select(F.FIGURES_BY_NUMBER[number], [armax, jsbsim]) is jsbsim, number
     assert only_axes(F.fig11(jsbsim)).get_ylabel() == CORRECTION_DELTA_E
@@ -303,9 +310,14 @@ def test_sweep_panels_do_not_magnify_differences_far_below_the_metric():
     heat = _heatmap(panels, "title", "m")
     heat.draw_without_rendering()
     images = [ax.images[0] for ax in heat.axes if ax.images]
-    lo, hi = images[1].get_clim()
-    assert hi - lo == pytest.approx(MIN_SPAN * 7.53836) and lo < 7.53824 < 7.53836 < hi
+    # the flat field is shown as constant: one colour, no colour bar offering other values
+    # (this replaced a colour scale widened to MIN_SPAN about the values: issue 14)
+    flat_colours = {tuple(images[1].cmap(images[1].norm(v))) for v in (7.53836, 7.53824)}
+    assert len(flat_colours) == 1 and images[1].colorbar is None
+    panel = next(ax for ax in heat.axes if ax.get_title() == "open_loop")
+    assert [a.get_ylabel() for a in panel.child_axes] == ["m\nconstant: 7.538"]
     assert images[0].get_clim() == (3.35, 3.63)
+    assert images[0].colorbar.ax.get_ylim() == (3.35, 3.63)  # the data's range, no further
     # annotations in a colour that reads on their cell: the same for cells of the same colour
     maps = [ax for ax in heat.axes if ax.images]
     colours = {t.get_color() for t in maps[1].texts}  # the open-loop panel: one colour, mid-scale

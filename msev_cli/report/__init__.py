@@ -32,7 +32,9 @@ the nominal trajectory is drawn from any log that has ``/nominal``.
 
 from __future__ import annotations
 
+import re
 import sys
+import textwrap
 from pathlib import Path
 
 from ..errors import LogError, MsevError
@@ -181,7 +183,7 @@ class _Tables:
         self.entries.append(TableEntry(name, title, files, shown, index, list(notes)))
 
 
-def report(path, out=None, formats=("png",), stream=None) -> int:
+def report(path, out=None, formats=("png",), stream=None, titles=False) -> int:
     """Write the report of the logs under ``path``; return the exit code (0).
 
     Parameters
@@ -194,6 +196,10 @@ def report(path, out=None, formats=("png",), stream=None) -> int:
         Figure formats among ``png``, ``pdf``, ``svg`` (``"png,pdf"`` is accepted).
     stream : file, optional
         Where the summary is printed (default ``sys.stdout``).
+    titles : bool
+        Draw each figure's caption into it as its title. Off by default: a paper sets the
+        captions itself (below the figure, from ``tables/figures.csv``), and ``index.html`` shows
+        them under each figure.
 
     Returns
     -------
@@ -212,7 +218,9 @@ def report(path, out=None, formats=("png",), stream=None) -> int:
     -----
     Writes ``figNN_<slug>.<fmt>`` for each paper figure some log provides (a line saying which run
     would provide each other one), ``sweep_*.<fmt>`` for a sweep, ``tables/*.csv|md|tex`` and
-    ``index.html`` into the output directory; files of an earlier report there are replaced.
+    ``index.html`` into the output directory; files of an earlier report there are replaced. The
+    summary printed is one compact table per run, at most 100 characters wide
+    (:func:`~msev_cli.report.tables.compact_table`); the full tables are the files.
     """
     stream = stream or sys.stdout
     formats = check_formats(formats)
@@ -222,12 +230,12 @@ def report(path, out=None, formats=("png",), stream=None) -> int:
     import pandas as pd
 
     from .comparison import comparable, comparison_table, distribution_figure, traces_figure
-    from .figures import FIGURES, select
+    from .figures import FIGSIZE, FIGURES, ROW_GROUPS, add_title, caption, select
     from .page import FigureEntry, write_index
     from .sweep_aggregation import pivots, summary_table
     from .sweep_factors import jobs_table
     from .sweep_figures import sweep_figures
-    from .tables import case_table, cases_table
+    from .tables import case_table, cases_table, compact_legend, compact_table
 
     out_dir = Path(out) if out is not None else default_out(root)
     try:
@@ -246,7 +254,9 @@ def report(path, out=None, formats=("png",), stream=None) -> int:
         "cases",
         "Per run and case: tracking error, correction, saturation, final estimates",
         cases,
-        notes=["saturation_pct: percent of samples with the input at a bound. "
+        notes=["saturation_pct: percent of samples with the input at a bound. du_clips, "
+               "du_clip_pct: number and percent of the steps whose correction Δu was clipped at "
+               "the case's bound (controller.du_max, or its controller.case_overrides entry). "
                "time_constant_agreement: median of |ln(τ_ARMAX/τ_lin)| after the first "
                f"{BURN_IN * 100:g} % of the run (0: identical; 0.69: a factor of two)."],
     )  # fmt: skip
@@ -278,22 +288,33 @@ def report(path, out=None, formats=("png",), stream=None) -> int:
         tables.add(
             "comparison", "Controllers compared: mean ± 95 % CI over the seeds", numeric,
             display=display,
-            notes=["Failed cases are counted, not averaged. du_clip_pct: percent of the steps "
-                   "whose correction was clipped at controller.du_max. step_us: the controller's "
-                   "wall time per step (estimator included), in microseconds."],
+            notes=["Failed cases are counted, not averaged. saturation_pct: percent of samples "
+                   "with the input at a bound. du_clips, du_clip_pct: number and percent of the "
+                   "steps whose correction was clipped at the case's du_max. step_us: the "
+                   "controller's wall time per step (estimator included), in microseconds."],
         )  # fmt: skip
+
+    def finish(fig):
+        """The caption of ``fig``, drawn into it as its title when ``titles`` is set."""
+        if titles:
+            add_title(fig)
+        return caption(fig).replace("\n", " ")
+
+    def wide(fig):
+        return bool(fig.get_size_inches()[0] > FIGSIZE[0] + 0.1)
 
     figures, skipped = [], []
     if compare:
         units = _units(logs)
-        for name, title, draw in (
-            ("comparison_rms_distribution", "RMS tracking error per controller over the seeds",
-             distribution_figure),
-            ("comparison_traces", "Tracking error of every controller on one seed",
-             traces_figure),
-        ):  # fmt: skip
-            files = _save(draw(runs, units), out_dir, name, formats)
-            figures.append(FigureEntry(name, title, files, "all runs", None, "comparison"))
+        for name, draw in (
+            ("comparison_rms_distribution", distribution_figure),
+            ("comparison_traces", traces_figure),
+        ):
+            fig = draw(runs, units)
+            title, is_wide = finish(fig), wide(fig)
+            files = _save(fig, out_dir, name, formats)
+            figures.append(FigureEntry(name, title, files, "all runs", None, "comparison",
+                                       wide=is_wide))  # fmt: skip
     for spec in FIGURES:
         tag = f"fig{spec.number:02d}"
         log = select(spec, logs)
@@ -305,15 +326,21 @@ def report(path, out=None, formats=("png",), stream=None) -> int:
         except Exception as exc:  # noqa: BLE001 - one bad log must not stop the report
             skipped.append(f"{tag} could not be drawn from {label_of[log.path]}: {exc}")
             continue
-        # the title as drawn (fig14's names the model order); _save clears the figure
-        title = fig.get_suptitle().replace("\n", " ") or spec.caption
+        # the caption as drawn (fig14's names the model order, fig12's the clips); _save clears
+        title = finish(fig) or spec.caption
         files = _save(fig, out_dir, spec.name, formats)
-        figures.append(FigureEntry(spec.name, title, files, label_of[log.path], spec.case))
+        group = ROW_GROUPS.get(spec.number, "")
+        figures.append(
+            FigureEntry(spec.name, title, files, label_of[log.path], spec.case, group=group)
+        )
 
     if jobs is not None:
-        for name, title, fig in sweep_figures(jobs, _units(logs), pivot_tables):
+        for name, _, fig in sweep_figures(jobs, _units(logs), pivot_tables):
+            title, is_wide = finish(fig), wide(fig)
             files = _save(fig, out_dir, name, formats)
-            figures.append(FigureEntry(name, title, files, "all jobs", None, "sweep"))
+            group = re.sub(r"_(vs_horizon|vs_order|heatmap)", "", name, count=1)
+            figures.append(FigureEntry(name, title, files, "all jobs", None, "sweep",
+                                       group=group, wide=is_wide))  # fmt: skip
 
     manifest = pd.DataFrame(
         [{"figure": f.name, "title": f.title, "run": f.source, "case": f.case or "",
@@ -323,17 +350,19 @@ def report(path, out=None, formats=("png",), stream=None) -> int:
     tables.add("figures", "Figures written and the run each comes from", manifest, index=False)
     index = write_index(out_dir, root, runs, figures, skipped, tables.entries)
 
-    with pd.option_context("display.width", 160, "display.max_columns", 40):
-        for run in runs:
-            if run.log is None:
-                print(f"! {run.error}", file=stream)
-                continue
-            print(f"== {run.path}  [status: {run.status}]", file=stream)
-            if run.error:
-                print(f"   error: {run.error}", file=stream)
-            if run.label in per_run:
-                text = per_run[run.label].to_string(float_format=lambda v: f"{v:.4g}")
-                print(text, file=stream)
+    for run in runs:
+        if run.log is None:
+            print(f"! {run.error}", file=stream)
+            continue
+        print(f"== {run.path}  [status: {run.status}]", file=stream)
+        if run.error:
+            for line in textwrap.wrap(f"error: {run.error}", 97):
+                print(f"   {line}", file=stream)
+        if run.label in per_run:
+            print(compact_table(per_run[run.label], legend=False), file=stream)
+    if per_run:
+        print(compact_legend(_units(logs)), file=stream)
+        print(f"full tables: {out_dir / TABLES_DIR}/cases.csv (.md, .tex)", file=stream)
     for line in skipped:
         print(line, file=stream)
     print(f"report: {index} ({len(figures)} figures, {len(tables.entries)} tables)", file=stream)

@@ -4,8 +4,8 @@ For the runs of ``msev run -m +experiment=compare`` (every controller, tuned, on
 seeds), or any run or seed sweep with two cases or more:
 
 - :func:`comparison_table`: per case, over the seeds, the mean ± 95 % CI of the RMS tracking error,
-  the RMS correction and the fraction of steps whose Δu was clipped at ``controller.du_max``; the
-  failures; and the controller's wall time per step (``step_seconds``);
+  the RMS correction, the saturation, and the number and percentage of steps whose Δu was clipped
+  at the case's bound (``controller.du_max``, or its ``case_overrides`` entry); the failures; and the controller's wall time per step (``step_seconds``);
 - :func:`distribution_figure`: the RMS tracking error of every seed, per case;
 - :func:`traces_figure`: the tracking error of every case on one seed, side by side on common
   axes, a failure marked at its step.
@@ -27,6 +27,8 @@ __all__ = ["comparable", "comparison_table", "distribution_figure", "traces_figu
 COLUMNS = {
     "rms_tracking_error": ("RMS tracking error", "output"),
     "rms_correction": ("RMS correction", "input"),
+    "saturation_pct": ("saturation", "%"),
+    "du_clips": ("steps with Δu clipped", "steps"),
     "du_clip_pct": ("Δu clipped", "%"),
 }
 

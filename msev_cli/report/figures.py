@@ -2,9 +2,16 @@
 :class:`matplotlib.figure.Figure` (no pyplot state), so that a test or a notebook can read the
 plotted data back from its Axes.
 
-Every figure is 6.4 × 3.6 in (960 × 540 px at the PNG resolution of 150 dpi), titled with the
-paper's caption and labelled with its axis (the sample k) and units. :data:`FIGURES` lists them with
-the run each one needs; :func:`select` picks that run from a set of logs.
+Every figure is 6.4 × 3.6 in (960 × 540 px at the PNG resolution of 150 dpi), labelled with its axis
+(the sample k) and units. Its caption (the paper's, and what msev adds, such as how often Δu was
+clipped) is :func:`caption` of the figure; it is drawn into the figure as a title only on request
+(``fig09(log, titles=True)``, :func:`add_title`): a paper sets its captions itself, and the report
+shows them in ``index.html`` and ``tables/figures.csv``. Legends sit above the axes, outside them,
+so that they never cover data. :data:`FIGURES` lists the figures with the run each one needs;
+:func:`select` picks that run from a set of logs.
+
+Spelling: the captions follow the paper's wording in msev's British spelling ("linearised"; the
+paper prints "linearized"), like every other text of the report.
 """
 
 from __future__ import annotations
@@ -17,16 +24,23 @@ import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
-from .log_values import config_get, disturbance_kind, model_order
+from ..metrics import BURN_IN
+from .log_values import clip_summary, config_get, disturbance_kind, model_order
 
 __all__ = [
+    "DENSE_CLIPPING",
     "DPI",
     "FIGSIZE",
     "FIGURES",
     "FIGURES_BY_NUMBER",
+    "ROW_GROUPS",
     "STYLE",
     "FigureSpec",
     "MissingData",
+    "add_note",
+    "add_title",
+    "caption",
+    "legend_above",
     "new_figure",
     "select",
     *[f"fig{n:02d}" for n in range(3, 18)],
@@ -61,13 +75,34 @@ STYLE = {
 
 ORDINALS = {1: "first", 2: "second", 3: "third", 4: "fourth", 5: "fifth", 6: "sixth"}
 
+DENSE_CLIPPING = 0.2
+"""Fraction of clipped steps from which a correction figure draws Δu as a thin line under its
+running mean: a signal that jumps between the bounds at most steps is otherwise a solid band."""
+
+LEGEND_CHARS = 72
+"""Characters (labels, and four per handle) that a legend row above a paper figure holds."""
+
+TITLE_WIDTH = 84
+"""Characters per line of a title drawn into a figure."""
+
 
 class MissingData(Exception):
     """A log lacks the data a figure needs."""
 
 
 def new_figure(title, nrows=1, ncols=1, figsize=FIGSIZE):
-    """A constrained-layout Figure with ``nrows × ncols`` Axes and ``title`` (wrapped).
+    """A constrained-layout Figure with ``nrows × ncols`` Axes, captioned ``title``.
+
+    The caption is kept as the figure's label (:func:`caption`), not drawn; :func:`add_title`
+    draws it.
+
+    Parameters
+    ----------
+    title : str
+        The caption.
+    nrows, ncols : int
+    figsize : (float, float)
+        Inches.
 
     Returns
     -------
@@ -76,18 +111,56 @@ def new_figure(title, nrows=1, ncols=1, figsize=FIGSIZE):
     with matplotlib.rc_context(STYLE):
         fig = Figure(figsize=figsize, layout="constrained")
         axes = fig.subplots(nrows, ncols, squeeze=False)
-        fig.suptitle(
-            textwrap.fill(title, 84, break_on_hyphens=False), fontsize=STYLE["axes.titlesize"]
-        )
+    fig.set_label(title)
     return fig, (axes[0, 0] if axes.size == 1 else axes)
 
 
-def _styled(draw):
-    """Run a figure function inside the report's matplotlib style."""
+def caption(fig) -> str:
+    """The caption of a figure of the report: its title and any notes (:func:`add_note`)."""
+    return fig.get_label()
 
-    def wrapper(log):
+
+def add_note(fig, note):
+    """Append the sentence ``note`` to the caption of ``fig``."""
+    text = caption(fig).rstrip()
+    if text and not text.endswith((".", "!", "?")):
+        text += "."
+    fig.set_label(f"{text} {note}".strip())
+
+
+def add_title(fig):
+    """Draw the caption of ``fig`` into it as its title (wrapped at :data:`TITLE_WIDTH`)."""
+    with matplotlib.rc_context(STYLE):
+        fig.suptitle(
+            textwrap.fill(caption(fig), TITLE_WIDTH, break_on_hyphens=False),
+            fontsize=STYLE["axes.titlesize"],
+        )
+    return fig
+
+
+def legend_above(ax, ncol=None, **kwargs):
+    """A legend of ``ax`` in one row above the axes, outside them (it covers no data); None when
+    ``ax`` has no labelled artist."""
+    handles, labels = ax.get_legend_handles_labels()
+    if not handles:
+        return None
+    if ncol is None:  # one row if the labels fit the width of a paper figure, else two
+        chars = sum(len(text) + 4 for text in labels)
+        ncol = len(handles) if chars <= LEGEND_CHARS else -(-len(handles) // 2)
+    return ax.legend(
+        handles, labels, loc="lower left", bbox_to_anchor=(0.0, 1.01), borderaxespad=0.0,
+        ncol=ncol, frameon=False, handlelength=1.8, columnspacing=1.2, **kwargs,
+    )  # fmt: skip
+
+
+def _styled(draw):
+    """Run a figure function inside the report's matplotlib style; ``titles=True`` draws its
+    caption as the title."""
+
+    def wrapper(log, titles=False):
         with matplotlib.rc_context(STYLE):
-            return draw(log)
+            fig = draw(log)
+        return add_title(fig) if titles else fig
 
     wrapper.__name__, wrapper.__doc__ = draw.__name__, draw.__doc__
     wrapper.__wrapped__ = draw
@@ -150,14 +223,13 @@ def _check_nominal(log, horizon):
 
 @_styled
 def fig03(log):
-    """Figure 3: the nominal trajectory Z_nom against X, in the vertical plane (Z axis inverted,
-    so that a climb goes up)."""
+    """Figure 3: the nominal trajectory in the vertical plane, as the altitude h = −Z_nom (NED's Z
+    points down) against X, upwards."""
     x, z_nom = _need(log, "nominal/x", "nominal/z_desired")
     fig, ax = new_figure(FIGURES_BY_NUMBER[3].caption)
-    ax.plot(x[:, 9], z_nom, label="nominal trajectory $Z^{nom}$")
+    ax.plot(x[:, 9], -z_nom, label="nominal trajectory $h^{nom} = -Z^{nom}$")
     ax.set_xlabel("X [m]")
-    ax.set_ylabel("Z [m]")
-    ax.invert_yaxis()
+    ax.set_ylabel("altitude h = −Z [m]")
     return fig
 
 
@@ -225,13 +297,55 @@ def _tracking_error(log, number, case):
     return fig
 
 
+def _running_mean(values, width):
+    """Centred mean of ``values`` over ``width`` samples (fewer at the ends); NaN where none of
+    them is finite."""
+    v = np.asarray(values, dtype=float)
+    ok = np.isfinite(v)
+    kernel = np.ones(width)
+    total = np.convolve(np.where(ok, v, 0.0), kernel, mode="same")
+    count = np.convolve(ok.astype(float), kernel, mode="same")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(count > 0, total / np.where(count > 0, count, 1.0), np.nan)
+
+
 def _correction(log, number, case):
+    """The correction Δu of ``case``. Where it was clipped: the bounds ±du_max dashed, and the
+    share of clipped steps in the legend and the caption. Where at least
+    :data:`DENSE_CLIPPING` of the steps were clipped: Δu as dots (the clipped ones lie on the
+    bounds) under its running mean, instead of a line that jumps between the bounds."""
     path = f"cases/{case}/du"
     (du,) = _need(log, path)
+    unit = _unit_text(log, path, "rad")
+    bound, clips, steps = clip_summary(log, case)
+    fraction = clips / steps if clips and steps else 0.0
+    dense = fraction >= DENSE_CLIPPING
     fig, ax = new_figure(FIGURES_BY_NUMBER[number].caption)
-    ax.plot(_samples(du.size), du, label=f"{case}")
+    k = _samples(du.size)
+    if dense:
+        ax.plot(k, du, ls="none", marker=".", ms=2.5, mew=0, alpha=0.7, zorder=3,
+                label=f"Δu(k), {case}")  # fmt: skip
+        width = max(5, (steps // 40) | 1)
+        ax.plot(k, _running_mean(du, width), lw=1.3, color="#d35400", zorder=4,
+                label=f"mean over {width} samples")  # fmt: skip
+    else:
+        ax.plot(k, du, label=f"{case}")
+    finite = np.abs(du[np.isfinite(du)])
+    reached = bool(finite.size) and bound is not None and finite.max() >= 0.5 * bound
+    if bound is not None and (clips or reached):
+        share = f", clipped on {100 * fraction:.3g} % of steps" if clips else ""
+        style = {"color": "0.45", "ls": "--", "lw": 0.8, "zorder": 2}
+        ax.axhline(bound, label=f"bounds ±{bound:.4g} {unit}{share}", **style)
+        ax.axhline(-bound, label="_bound", **style)
+        top = 1.12 * max(bound, float(finite.max()))
+        ax.set_ylim(-top, top)
+    if clips:
+        at = f" at ±{bound:.4g} {unit} (dashed)" if bound is not None else ""
+        add_note(fig, f"Δu clipped{at} on {clips} of {steps} steps ({100 * fraction:.3g} %).")
     ax.set_xlabel("sample")
-    ax.set_ylabel(f"correction {_input_symbol(log)} [{_unit_text(log, path, 'rad')}]")
+    ax.set_ylabel(f"correction {_input_symbol(log)} [{unit}]")
+    if len(ax.get_legend_handles_labels()[0]) > 1:
+        legend_above(ax, markerscale=3)
     return fig
 
 
@@ -259,9 +373,43 @@ def fig12(log):
     return _correction(log, 12, "fixed")
 
 
+def _after_burn_in(ax, series, log_scale=False):
+    """Set the y range of ``ax`` from ``series`` after the burn-in (the first
+    :data:`msev_cli.metrics.BURN_IN` of the run, as the time-constant agreement leaves out) and
+    shade that transient, whose values are drawn but may leave the frame: how far they go is
+    written at the frame's edge. Returns the first sample after the burn-in."""
+    length = max(len(s) for s in series)
+    start = int(BURN_IN * length)
+    late = np.concatenate([np.asarray(s, dtype=float)[start:] for s in series])
+    late = late[np.isfinite(late) & ((late > 0) if log_scale else True)]
+    early = np.concatenate([np.asarray(s, dtype=float)[:start] for s in series])
+    early = early[np.isfinite(early) & ((early > 0) if log_scale else True)]
+    if start == 0 or late.size == 0:
+        return start
+    lo, hi = float(late.min()), float(late.max())
+    if log_scale:
+        pad = 10 ** (0.06 * max(np.log10(hi / lo), 0.1))
+        lo, hi = lo / pad, hi * pad
+    else:
+        pad = 0.06 * (hi - lo) if hi > lo else 0.05 * max(abs(hi), 1e-12)
+        lo, hi = lo - pad, hi + pad
+    ax.set_ylim(lo, hi)
+    ax.axvspan(-0.5, start - 0.5, color="0.5", alpha=0.15, lw=0, zorder=0,
+               label=f"transient, k < {start} ({BURN_IN * 100:g} % of the run)")  # fmt: skip
+    marks = dict(transform=ax.get_xaxis_transform(), fontsize=8, color="0.2", ha="left",
+                 bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.85, "pad": 1.5},
+                 zorder=5)  # fmt: skip
+    if early.size and early.max() > hi:
+        ax.text(start * 0.04, 0.97, f"↑ to {early.max():.3g}", va="top", **marks)
+    if early.size and early.min() < lo:
+        ax.text(start * 0.04, 0.03, f"↓ to {early.min():.3g}", va="bottom", **marks)
+    return start
+
+
 @_styled
 def fig13(log):
-    """Figure 13: the estimates â₁ … âₙ of the polynomial A (adaptive case), one line each."""
+    """Figure 13: the estimates â₁ … âₙ of the polynomial A (adaptive case), one line each; the y
+    range is that of the estimates after the burn-in, the transient before it shaded."""
     (theta,) = _need(log, "cases/adaptive/theta")
     theta = np.atleast_2d(theta)
     n = model_order(log, theta)
@@ -275,9 +423,10 @@ def fig13(log):
     k = _samples(theta.shape[0])
     for i in range(n):
         ax.plot(k, theta[:, i], label=rf"$\hat{{a}}_{{{i + 1}}}$")
+    _after_burn_in(ax, [theta[:, i] for i in range(n)])
     ax.set_xlabel("sample")
     ax.set_ylabel(r"estimated $a_i$ [-]")
-    ax.legend(ncol=min(n, 6), loc="best")
+    legend_above(ax, ncol=min(n + 1, 7))
     return fig
 
 
@@ -291,24 +440,28 @@ def _finite_or_nan(values):
 def fig14(log):
     """Figure 14: dominant time constant of the 12th-order model linearised along the nominal
     trajectory (solid) and of the adaptive case's estimated ARMAX model (dashed). Non-finite values
-    (no stable real dominant pole) are gaps. The y axis is logarithmic when the values are positive
+    (no stable real dominant pole) are gaps. The y range is that of the values after the burn-in
+    (the transient before it shaded); the y axis is logarithmic when those values are positive
     and span more than two decades."""
     tau_lin, tau_hat = _need(log, "linearization/time_constant", "cases/adaptive/time_constant")
     tau_lin, tau_hat = _finite_or_nan(tau_lin), _finite_or_nan(tau_hat)
     theta = log.data.get("cases/adaptive/theta")
     n = model_order(log, None if theta is None else np.atleast_2d(theta))
     word = ORDINALS.get(n, f"order-{n}") if n else "estimated"
-    caption = FIGURES_BY_NUMBER[14].caption.replace("fourth-order", f"{word}-order")
-    fig, ax = new_figure(caption)
+    text = FIGURES_BY_NUMBER[14].caption.replace("fourth-order", f"{word}-order")
+    fig, ax = new_figure(text)
     ax.plot(_samples(tau_lin.size), tau_lin, "-", label="linearised 12th-order model")
     ax.plot(_samples(tau_hat.size), tau_hat, "--", label=f"ARMAX model, n = {n}")
     ax.set_xlabel("sample")
     ax.set_ylabel("time constant [s]")
-    both = np.concatenate([tau_lin, tau_hat])
-    both = both[np.isfinite(both)]
-    if both.size and both.min() > 0 and both.max() / both.min() > 100:
+    start = int(BURN_IN * max(tau_lin.size, tau_hat.size))
+    late = np.concatenate([tau_lin[start:], tau_hat[start:]])
+    late = late[np.isfinite(late)]
+    log_scale = bool(late.size and late.min() > 0 and late.max() / late.min() > 100)
+    if log_scale:
         ax.set_yscale("log")
-    ax.legend(loc="best")
+    _after_burn_in(ax, [tau_lin, tau_hat], log_scale=log_scale)
+    legend_above(ax)
     return fig
 
 
@@ -354,7 +507,7 @@ class FigureSpec:
     slug : str
         File name ``figNN_<slug>.<format>``.
     caption : str
-        The paper's caption (the figure's title).
+        The paper's caption (in msev's spelling); the figure's caption adds notes to it.
     draw : callable
         ``draw(log) -> Figure``.
     needs : str
@@ -449,7 +602,7 @@ _SPECS = [
      "a run with disturbance=none and the adaptive case", _calm("cases/adaptive/theta"),
      "adaptive"),
     (14, "time_constants",
-     "Figure 14. Time constant histories: linearized 12th-order model (solid) versus the "
+     "Figure 14. Time constant histories: linearised 12th-order model (solid) versus the "
      "fourth-order ARMAX model (dashed)", fig14,
      "an aircraft run with disturbance=none and the adaptive case (with /linearization)",
      _calm("linearization/time_constant", "cases/adaptive/time_constant"), "adaptive"),
@@ -470,6 +623,11 @@ FIGURES = tuple(FigureSpec(*spec) for spec in _SPECS)
 """The paper's figures 3–17 in order."""
 
 FIGURES_BY_NUMBER = {spec.number: spec for spec in FIGURES}
+
+ROW_GROUPS = {4: "nominal_control", 5: "nominal_control", 6: "deflection", 7: "deflection",
+              9: "tracking_error", 10: "tracking_error", 11: "correction", 12: "correction"}  # fmt: skip
+"""Figures shown side by side on the index page: the same quantity for two horizons (4 and 5,
+6 and 7) or for the adaptive and the fixed case (9 and 10, 11 and 12)."""
 
 
 def _rank(log):

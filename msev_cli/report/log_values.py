@@ -12,7 +12,17 @@ import numpy as np
 
 from ..metrics import case_metrics, time_constant_agreement
 
-__all__ = ["METRICS", "case_metric_values", "config_get", "disturbance_kind", "model_order"]
+__all__ = [
+    "COUNTS",
+    "METRICS",
+    "PIVOTED",
+    "case_metric_values",
+    "clip_summary",
+    "config_get",
+    "disturbance_kind",
+    "du_bound",
+    "model_order",
+]
 
 #: Metric columns of the tables: name -> (label, units key). ``"output"`` and ``"input"`` take the
 #: units of the log's tracking error and input correction; others are literal units.
@@ -21,9 +31,17 @@ METRICS = {
     "max_tracking_error": ("maximum |tracking error|", "output"),
     "rms_correction": ("RMS input correction", "input"),
     "saturation_pct": ("saturation", "%"),
+    "du_clips": ("steps with Δu clipped at du_max", "steps"),
     "du_clip_pct": ("Δu clipped at du_max", "%"),
     "time_constant_agreement": ("time-constant agreement, median |ln(τ_ARMAX/τ_lin)|", "1"),
 }
+
+#: Metrics that are counts of steps: tabulated beside their percentage, but neither pivoted nor
+#: drawn over a sweep (``du_clip_pct`` is the same information, independent of the run's length).
+COUNTS = ("du_clips",)
+
+#: The metrics a sweep pivots over N × n and draws (:data:`METRICS` without :data:`COUNTS`).
+PIVOTED = tuple(m for m in METRICS if m not in COUNTS)
 
 
 def config_get(config, key, default=None):
@@ -87,10 +105,12 @@ def _number(value) -> float:
 def case_metric_values(log, name) -> dict:
     """The metrics of case ``name``, keyed as :data:`METRICS`: those stored under
     ``/metrics/<name>`` (saturation as a percentage), computed from the case's arrays when the log
-    has none, and the percentage of steps whose Δu was clipped (from ``events_du_clips``); NaN for a metric the case has not (the time-constant agreement of a model-free
-    case)."""
+    has none, and the number and percentage of steps whose Δu was clipped (from the case's
+    ``events_du_clips`` attribute); NaN for a metric the case has not (the time-constant agreement
+    of a model-free case, the clips of a log without the attribute)."""
     stored = {k: _number(v) for k, v in log.group(f"metrics/{name}").items()}
     case = log.case(name)
+    clips, steps = _clips_and_steps(log, name, case)
     if not stored and "tracking_error" in case and "du" in case:
         stored = case_metrics(case["tracking_error"], case["du"])
         stored["saturation_fraction"] = float("nan")  # unknown without the log's own metrics
@@ -99,17 +119,43 @@ def case_metric_values(log, name) -> dict:
         "max_tracking_error": stored.get("max_tracking_error", float("nan")),
         "rms_correction": stored.get("rms_correction", float("nan")),
         "saturation_pct": 100.0 * stored.get("saturation_fraction", float("nan")),
-        "du_clip_pct": _clip_pct(log, name, case),
+        "du_clips": clips,
+        "du_clip_pct": 100.0 * clips / steps if steps else float("nan"),
         "time_constant_agreement": _time_constant_agreement(log, name),
     }
 
 
-def _clip_pct(log, name, case) -> float:
-    """Percent of the steps run at which Δu was clipped at ``controller.du_max`` (the case's
-    ``events_du_clips`` over its finite tracking-error samples); NaN when the log has no count."""
+def _clips_and_steps(log, name, case):
+    """``(clips, steps)``: the case's ``events_du_clips`` (NaN when the log has no count) and the
+    number of steps it ran (its finite tracking-error samples)."""
     clips = log.group_attrs.get(f"cases/{name}", {}).get("events_du_clips")
     error = case.get("tracking_error")
-    if clips is None or error is None:
-        return float("nan")
-    steps = int(np.isfinite(np.asarray(error, dtype=float)).sum())
-    return 100.0 * float(clips) / steps if steps else float("nan")
+    steps = 0 if error is None else int(np.isfinite(np.asarray(error, dtype=float)).sum())
+    return (float("nan") if clips is None else float(clips)), steps
+
+
+_NO_BOUND = object()
+
+
+def du_bound(log, name):
+    """The bound on |Δu| that case ``name`` ran with: its ``controller.case_overrides.<name>.du_max``
+    when the config has one, else ``controller.du_max``; None for no bound (or no such key)."""
+    controller = log.config.get("controller")
+    if not isinstance(controller, dict):
+        return None
+    own = (controller.get("case_overrides") or {}).get(name) or {}
+    value = own.get("du_max", _NO_BOUND) if isinstance(own, dict) else _NO_BOUND
+    if value is _NO_BOUND:
+        value = controller.get("du_max")
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        return None
+    return value if np.isfinite(value) else None
+
+
+def clip_summary(log, name):
+    """``(bound, clips, steps)`` of case ``name``: :func:`du_bound`, the number of steps whose Δu
+    was clipped at it (None when the log does not say) and the number of steps run."""
+    clips, steps = _clips_and_steps(log, name, log.case(name))
+    return du_bound(log, name), (None if np.isnan(clips) else int(clips)), steps

@@ -1,13 +1,22 @@
 """The report's ``index.html``: every figure and table, the runs with their configs and errors.
 
-The page is static and self-contained (no network, no JavaScript library). A small inline script
-checks, once the page has loaded, that every image decoded, and writes the result into the element
-``#image-check`` (``data-total``, ``data-broken``), which the headless-browser test reads.
+The page is static and self-contained (no network, no JavaScript library). Figures sit in rows of
+a responsive grid that uses the window's width: figures of one group (the same figure for two
+cases, such as figures 9 and 10, or one metric of a sweep) share a row, side by side where the
+window is wide enough (two figures of 440 px at least), one under the other where it is not. Every
+``id`` on the page is unique: sections are ``s-<name>``, figures and tables their file names, runs
+``run-<label>``. A sweep's page leads with the sweep's own figures.
+
+A small inline script checks, once the page has loaded, that every image decoded, and writes the
+result into the element ``#image-check`` (``data-total``, ``data-broken``; ``data-viewport`` and
+``data-scroll-width``, the window's and the page's width in CSS px); it also writes each figure's
+box (``data-box="left top width height"``). The headless-browser test reads them.
 """
 
 from __future__ import annotations
 
 import html
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -24,7 +33,28 @@ IMAGE_FORMATS = ("png", "svg")  # formats a browser shows in <img>, in order of 
 
 @dataclass
 class FigureEntry:
-    """A written figure: ``files`` maps a format to the file's path relative to the page."""
+    """A written figure.
+
+    Attributes
+    ----------
+    name : str
+        The file name without its extension (also the figure's ``id`` on the page).
+    title : str
+        Its caption.
+    files : dict
+        Format -> the file's path relative to the page.
+    source : str
+        The run it was drawn from.
+    case : str or None
+        The case it shows.
+    kind : str
+        ``paper``, ``comparison`` or ``sweep``: the section it is shown in.
+    group : str
+        Figures of the same non-empty group share a row (side by side on a wide window).
+    wide : bool
+        A figure wider than the paper's (a sweep figure of three panels or more): its row
+        holds fewer figures.
+    """
 
     name: str
     title: str
@@ -32,6 +62,8 @@ class FigureEntry:
     source: str = ""
     case: str | None = None
     kind: str = "paper"
+    group: str = ""
+    wide: bool = False
 
 
 @dataclass
@@ -48,11 +80,17 @@ class TableEntry:
 
 
 _CSS = """
-body { font-family: sans-serif; margin: 2em auto; max-width: 1000px; color: #222; }
+body { font-family: sans-serif; margin: 1em 1.5em; color: #222; }
 h1 { font-size: 1.5em; } h2 { font-size: 1.25em; border-bottom: 1px solid #ccc; }
 h3 { font-size: 1.05em; }
-figure { margin: 1.5em 0; } figure img { max-width: 100%; border: 1px solid #eee; }
-figcaption { font-size: 0.9em; color: #444; }
+.row { display: grid; gap: 0.5em 1.5em; align-items: start; margin: 0.5em 0 1em;
+       grid-template-columns: repeat(auto-fit, minmax(min(100%, 440px), 1fr)); }
+.row.wide { grid-template-columns: repeat(auto-fit, minmax(min(100%, 660px), 1fr)); }
+figure { margin: 0; min-width: 0; }
+figure img { display: block; width: 100%; max-width: 1200px; height: auto;
+             border: 1px solid #eee; }
+.row.wide figure img { max-width: 1800px; }
+figcaption { font-size: 0.9em; color: #444; max-width: 1200px; }
 table.data { border-collapse: collapse; font-size: 0.8em; margin: 0.5em 0; }
 table.data td, table.data th { border: 1px solid #ccc; padding: 2px 6px; text-align: right; }
 table.data th { background: #f4f4f4; }
@@ -74,6 +112,14 @@ window.addEventListener('load', function () {
   p.setAttribute('data-total', String(images.length));
   p.setAttribute('data-broken', broken.join(' '));
   p.className = broken.length ? 'failed' : 'ok';
+  p.setAttribute('data-viewport', String(window.innerWidth));
+  p.setAttribute('data-scroll-width', String(document.documentElement.scrollWidth));
+  var figures = document.getElementsByTagName('figure');
+  for (var j = 0; j < figures.length; j++) {
+    var r = figures[j].getBoundingClientRect();
+    figures[j].setAttribute('data-box', [r.left + window.scrollX, r.top + window.scrollY,
+      r.width, r.height].map(Math.round).join(' '));
+  }
   p.textContent = broken.length
     ? broken.length + ' of ' + images.length + ' images did not load: ' + broken.join(', ')
     : 'All ' + images.length + ' images loaded.';
@@ -103,10 +149,35 @@ def _figure(entry) -> str:
     )
     source = f" From <code>{_e(entry.source)}</code>" if entry.source else ""
     case = f", case <code>{_e(entry.case)}</code>" if entry.case else ""
+    text = entry.title.rstrip().rstrip(".")
     return (
         f'<figure id="{_e(entry.name)}">{img}<figcaption><b>{_e(entry.name)}</b>: '
-        f"{_e(entry.title)}.{source}{case}. Files: {_links(entry.files)}</figcaption></figure>"
+        f"{_e(text)}.{source}{case}. Files: {_links(entry.files)}</figcaption></figure>"
     )
+
+
+def _rows(entries) -> list[str]:
+    """The figures as rows of the grid: the figures of a group share a row; the others, in
+    order, two to a row; a row with a wide figure is wide."""
+    rows, current = [], []
+    for entry in entries:
+        last = current[-1] if current else None
+        joins = last is not None and (
+            (entry.group != "" and entry.group == last.group)
+            or (entry.group == last.group == "" and len(current) < 2 and entry.wide == last.wide)
+        )
+        if not joins and current:
+            rows.append(current)
+            current = []
+        current.append(entry)
+    if current:
+        rows.append(current)
+    out = []
+    for row in rows:
+        wide = " wide" if any(e.wide for e in row) else ""
+        cells = "\n".join(_figure(e) for e in row)
+        out.append(f'<div class="row{wide}">\n{cells}\n</div>')
+    return out
 
 
 def _table(entry) -> str:
@@ -122,11 +193,16 @@ def _table(entry) -> str:
     return "\n".join(parts)
 
 
+def _run_id(label) -> str:
+    """``run-<label>``, the label's whitespace (which no id may hold) as ``_``."""
+    return "run-" + re.sub(r"\s", "_", str(label))
+
+
 def _run(run) -> str:
     log = run.log
     status_class = "ok" if run.status == "complete" else "failed"
     head = (
-        f'<details id="run-{_e(run.label)}"><summary><code>{_e(run.label)}</code> '
+        f'<details id="{_e(_run_id(run.label))}"><summary><code>{_e(run.label)}</code> '
         f'<span class="{status_class}">[{_e(run.status)}]</span></summary>'
     )
     parts = [head, f"<p>Log: <code>{_e(run.path)}</code></p>"]
@@ -174,39 +250,36 @@ def write_index(out_dir, root, runs, figures, skipped, tables) -> Path:
         f"{len(figures)} figure(s), {len(tables)} table(s). msev {_e(__version__)}.</p>"
     )
     body.append('<p id="image-check">Checking images…</p>')
-    toc = ['<a href="#figures">Figures</a>']
+    # (id, heading, figures): a sweep's own figures first, then the comparison, then the paper's
+    sections = [("s-sweep", "Sweep figures", sweep)] if sweep else []
     if comparison:
-        toc.insert(0, '<a href="#comparison">Controllers compared</a>')
-    if sweep:
-        toc.append('<a href="#sweep">Sweep figures</a>')
-    toc += ['<a href="#tables">Tables</a>', '<a href="#runs">Runs</a>']
+        sections.append(("s-comparison", "Controllers compared", comparison))
+    sections.append(("s-figures", "Figures of the paper", paper))
+    toc = [f'<a href="#{key}">{_e(heading)}</a>' for key, heading, _ in sections]
+    toc += ['<a href="#s-tables">Tables</a>', '<a href="#s-runs">Runs</a>']
     body.append(f"<p>{' · '.join(toc)}</p>")
     if problems:
-        body.append('<h2 id="problems">Failed or unreadable runs</h2><ul>')
+        body.append('<h2 id="s-problems">Failed or unreadable runs</h2><ul>')
         body += [
             f'<li class="failed"><code>{_e(r.label)}</code> [{_e(r.status)}]: '
             f"{_e(r.error or 'no error recorded')}</li>"
             for r in problems
         ]
         body.append("</ul>")
-    if comparison:
-        body.append('<h2 id="comparison">Controllers compared</h2>')
-        body += [_figure(f) for f in comparison]
-    body.append('<h2 id="figures">Figures of the paper</h2>')
-    body += [_figure(f) for f in paper]
-    if skipped:
-        body.append("<h3>Not drawn</h3><ul>")
-        body += [f"<li>{_e(line)}</li>" for line in skipped]
-        body.append("</ul>")
-    if sweep:
-        body.append('<h2 id="sweep">Sweep figures</h2>')
-        body += [_figure(f) for f in sweep]
-    body.append('<h2 id="tables">Tables</h2>')
+    for key, heading, entries in sections:
+        body.append(f'<h2 id="{key}">{_e(heading)}</h2>')
+        body += _rows(entries)
+        if key == "s-figures" and skipped:
+            body.append("<h3>Not drawn</h3><ul>")
+            body += [f"<li>{_e(line)}</li>" for line in skipped]
+            body.append("</ul>")
+    body.append('<h2 id="s-tables">Tables</h2>')
     body += [_table(t) for t in tables]
-    body.append('<h2 id="runs">Runs and their configs</h2>')
+    body.append('<h2 id="s-runs">Runs and their configs</h2>')
     body += [_run(r) for r in runs]
     page = (
         '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
+        '<meta name="viewport" content="width=device-width, initial-scale=1">'
         f"<title>msev report: {_e(root)}</title><style>{_CSS}</style></head>\n<body>\n"
         + "\n".join(body)
         + f"\n<script>{_SCRIPT}</script>\n</body></html>\n"

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from .log_values import METRICS
+from .log_values import METRICS, PIVOTED
 from .sweep_factors import (
     HORIZON,
     ORDER,
@@ -213,7 +213,8 @@ def _groups(jobs):
 
 
 def pivots(jobs) -> list[Pivot]:
-    """Every case metric over N × n, one set per group of the other varying factors, for the
+    """Every case metric of :data:`~msev_cli.report.log_values.PIVOTED` (the counts left out)
+    over N × n, one set per group of the other varying factors, for the
     groups in which N or n takes at least two values."""
     out = []
     if HORIZON not in jobs or ORDER not in jobs:
@@ -222,7 +223,7 @@ def pivots(jobs) -> list[Pivot]:
         if frame[HORIZON].nunique() < 2 and frame[ORDER].nunique() < 2:
             continue
         for case in cases_of(jobs):
-            for metric in metrics_of(jobs, case):
+            for metric in [m for m in metrics_of(jobs, case) if m in PIVOTED]:
                 col = f"{case}.{metric}"
                 sub = frame[[HORIZON, ORDER, col]].astype({col: float})
                 if sub[col].notna().sum() == 0:

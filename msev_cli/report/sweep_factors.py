@@ -21,7 +21,7 @@ import pandas as pd
 import yaml
 
 from ..schema import is_hydra_key
-from .log_values import METRICS, case_metric_values, config_get
+from .log_values import COUNTS, METRICS, case_metric_values, config_get
 
 __all__ = [
     "HORIZON",
@@ -204,6 +204,8 @@ def jobs_table(runs):
     empty = [c for c in table.columns if "." in c and c.split(".", 1)[1] in METRICS]
     empty = [c for c in empty if table[c].isna().all()]
     table = table.drop(columns=empty)
+    for col in [c for c in table.columns if "." in c and c.split(".", 1)[1] in COUNTS]:
+        table[col] = table[col].astype(float).round().astype("Int64")
     table.attrs["factors"] = list(factors)
     table.attrs["cases"] = _merge_case_orders(orders)
     return table

@@ -4,17 +4,36 @@ repeat, and a heat map over N × n; drawn from the pivots of :mod:`~msev_cli.rep
 
 A case has a panel in the figures of the metrics it has (a model-free case none in those of the
 time-constant agreement).
+
+What the figures promise:
+
+- lines that coincide stay distinguishable: each line has its own marker, open, and the earlier
+  lines' markers are larger, so that coinciding points show as nested markers (:data:`MARKERS`),
+  and its own dashes (:data:`LINESTYLES`); the caption says so;
+- one legend per figure, above the panels and outside them, so that it covers no data;
+- a heat map's colour bar runs from the smallest to the largest value shown, no further; a panel
+  whose values differ by less than :data:`MIN_SPAN` of their size is a constant field: its cells
+  are one neutral colour, with the value written beside the panel instead of a colour bar.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .figures import new_figure
+from .figures import STYLE, add_note, new_figure
 from .log_values import METRICS
 from .sweep_aggregation import pivots
 
-__all__ = ["MIN_SPAN", "sweep_figures"]
+__all__ = ["CONSTANT_COLOUR", "LINESTYLES", "MARKERS", "MIN_SPAN", "is_constant", "sweep_figures"]
+
+MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*", "h", "<", ">")
+"""Markers of the lines of a panel, in the order of the lines (one per n, or one per N)."""
+
+LINESTYLES = ("-", "--", ":", "-.")
+"""Line styles of the lines of a panel: a dashed line over a solid one shows both."""
+
+CONSTANT_COLOUR = "#d9d9d9"
+"""The colour of every cell of a constant heat-map panel."""
 
 
 def _metric_label(metric, units) -> str:
@@ -46,6 +65,13 @@ def sweep_figures(jobs, units=None, table=None):
         are the pivot's means (label ``n = 4`` / ``N = 2``); the 95 % CI, where seeds repeat, is
         drawn as vertical bars.
     """
+    import matplotlib
+
+    with matplotlib.rc_context(STYLE):
+        return _sweep_figures(jobs, units, table)
+
+
+def _sweep_figures(jobs, units, table):
     units = {"output": "m", "input": "rad", **(units or {})}
     table = pivots(jobs) if table is None else table
     out = []
@@ -101,9 +127,34 @@ def _span_at_least(lo, hi, values, rel=MIN_SPAN):
     return mid - 0.5 * need, mid + 0.5 * need
 
 
+def _line_style(j):
+    """Line style, marker, size and colour of the ``j``-th line of a panel: distinct markers, open,
+    the earlier ones larger, so that lines with the same values show as nested markers, and
+    dashes through which an earlier line shows."""
+    import matplotlib
+
+    colours = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
+    return {
+        "linestyle": LINESTYLES[j % len(LINESTYLES)],
+        "marker": MARKERS[j % len(MARKERS)],
+        "markersize": max(3.5, 9.0 - 1.5 * j),
+        "markerfacecolor": "none",
+        "markeredgewidth": 1.2,
+        "linewidth": 1.4,
+        "color": colours[j % len(colours)],
+    }
+
+
 def _against(panels, title, label, axis):
     fig, axes = new_figure(title, 1, len(panels), figsize=_size(panels))
     axes = np.atleast_1d(axes).ravel()
+    other = "n" if axis == "N" else "N"
+    # one style per line label over all panels, so that one legend serves every panel
+    keys = []
+    for p in panels:
+        mean, _ = _drop_empty(p.mean, p.ci)
+        keys += [c for c in (mean.columns if axis == "N" else mean.index) if c not in keys]
+    keys = sorted(keys)
     for ax, p in zip(axes, panels, strict=True):
         mean, ci = _drop_empty(p.mean, p.ci)
         mean, ci = (mean, ci) if axis == "N" else (mean.T, ci.T)
@@ -111,8 +162,8 @@ def _against(panels, title, label, axis):
         shown = []
         for col in mean.columns:
             y = mean[col].to_numpy(dtype=float)
-            other = "n" if axis == "N" else "N"
-            (line,) = ax.plot(x, y, marker="o", markersize=3.5, label=f"{other} = {col}")
+            style = _line_style(keys.index(col))
+            (line,) = ax.plot(x, y, label=f"{other} = {col}", **style)
             half = ci[col].to_numpy(dtype=float)
             ok = np.isfinite(half) & np.isfinite(y)
             if ok.any():
@@ -125,8 +176,33 @@ def _against(panels, title, label, axis):
         ax.set_xticklabels([f"{v:g}" for v in x])
         if ax is axes[0]:
             ax.set_ylabel(label)
-        ax.legend(loc="best", fontsize=8)
+    _figure_legend(fig, axes)
+    add_note(fig, "Lines with the same values show as nested markers.")
     return fig
+
+
+def _figure_legend(fig, axes):
+    """One legend for all panels, above them (outside every Axes); its entries in label order."""
+    entries = {}
+    for ax in axes:
+        for handle, text in zip(*ax.get_legend_handles_labels(), strict=True):
+            entries.setdefault(text, handle)
+    if not entries:
+        return None
+    return fig.legend(
+        list(entries.values()), list(entries), loc="outside upper center",
+        ncol=min(len(entries), 8), fontsize=8, frameon=False, columnspacing=1.5, handlelength=3.5,
+    )  # fmt: skip
+
+
+def is_constant(values, rel=MIN_SPAN) -> bool:
+    """Whether the finite ``values`` differ by less than ``rel`` × their largest magnitude (all
+    zeros included): a field shown as constant."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return True
+    return bool(v.max() - v.min() <= rel * float(np.max(np.abs(v))))
 
 
 def _drop_empty(mean, ci):
@@ -138,17 +214,27 @@ def _drop_empty(mean, ci):
 
 
 def _heatmap(panels, title, label):
+    from matplotlib.colors import ListedColormap
+
     fig, axes = new_figure(title, 1, len(panels), figsize=_size(panels))
     axes = np.atleast_1d(axes).ravel()
+    unit = label.rsplit(" [", 1)[1].rstrip("]") if " [" in label else ""
+    unit = "" if unit == "-" else unit
     for ax, p in zip(axes, panels, strict=True):
         mean, _ = _drop_empty(p.mean, p.ci)
         values = mean.to_numpy(dtype=float)
         finite = values[np.isfinite(values)]
-        vmin, vmax = (finite.min(), finite.max()) if finite.size else (0.0, 1.0)
-        vmin, vmax = _span_at_least(vmin, vmax, finite)
-        image = ax.imshow(
-            values, origin="lower", aspect="auto", cmap="viridis", vmin=vmin, vmax=vmax
-        )
+        constant = is_constant(finite)
+        if constant:  # one colour; the colour scale would only show round-off or widening
+            lo = float(finite.min()) if finite.size else 0.0
+            hi = float(finite.max()) if finite.size else 0.0
+            image = ax.imshow(values, origin="lower", aspect="auto",
+                              cmap=ListedColormap([CONSTANT_COLOUR]), vmin=lo - 1, vmax=hi + 1)  # fmt: skip
+        else:
+            vmin, vmax = float(finite.min()), float(finite.max())
+            image = ax.imshow(
+                values, origin="lower", aspect="auto", cmap="viridis", vmin=vmin, vmax=vmax
+            )
         ax.grid(False)
         ax.set_xticks(range(values.shape[1]))
         ax.set_xticklabels([str(c) for c in mean.columns])
@@ -165,6 +251,17 @@ def _heatmap(panels, title, label):
                     color = "black" if 0.299 * r + 0.587 * g + 0.114 * b > 0.5 else "white"
                     ax.text(j, i, f"{values[i, j]:.3g}", ha="center", va="center",
                             fontsize=8, color=color)  # fmt: skip
+        if constant:
+            same = f"{lo:.4g}" == f"{hi:.4g}"
+            text = (f"constant: {lo:.4g} {unit}" if same
+                    else f"constant within {MIN_SPAN:.0%}:\n{lo:.4g} to {hi:.4g} {unit}")  # fmt: skip
+            if ax is axes[-1]:  # where the colour bar's label would be
+                text = f"{label}\n{text}"
+            # beside the panel, where the colour bar would be (a label, not one of its texts)
+            side = ax.secondary_yaxis("right")
+            side.set_yticks([])
+            side.set_ylabel(text.rstrip(), fontsize=8)
+            continue
         bar = fig.colorbar(image, ax=ax, label=label if ax is axes[-1] else None)
         bar.ax.ticklabel_format(useOffset=False)
     return fig

@@ -8,6 +8,7 @@ and LaTeX writers are small and local, so msev needs neither ``tabulate`` nor ``
 from __future__ import annotations
 
 import math
+import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -15,12 +16,14 @@ import numpy as np
 import pandas as pd
 
 from ..innovations import split_theta
-from .log_values import METRICS, case_metric_values, model_order
+from .log_values import COUNTS, METRICS, case_metric_values, model_order
 
 __all__ = [
     "Run",
     "case_table",
     "cases_table",
+    "compact_legend",
+    "compact_table",
     "format_value",
     "to_latex",
     "to_markdown",
@@ -74,7 +77,8 @@ def case_table(log):
     pandas.DataFrame
         Indexed by case name. Columns: ``status``; ``failed_step`` and ``reason`` when a case
         failed; ``rms_tracking_error``, ``max_tracking_error``, ``rms_correction``,
-        ``saturation_pct`` (percent of samples with the input at a bound),
+        ``saturation_pct`` (percent of samples with the input at a bound), ``du_clips`` and
+        ``du_clip_pct`` (the number and percent of steps whose Δu was clipped at the case's bound),
         ``time_constant_agreement`` (when the log has the time constants or the stored metric);
         then the last finite Θ̂ as ``a1..an, b1..bn, d1..dn``, n the config's ``model.order``
         (:func:`~msev_cli.report.log_values.model_order`). A case that logged no ``theta`` (a
@@ -105,7 +109,17 @@ def case_table(log):
     if not any_failed:
         table = table.drop(columns=["failed_step", "reason"])
     empty = [c for c in METRICS if c in table and table[c].isna().all()]
-    return table.drop(columns=empty)
+    return _counts_as_integers(table.drop(columns=empty))
+
+
+def _counts_as_integers(table, suffix=""):
+    """``table`` with its count columns (:data:`~msev_cli.report.log_values.COUNTS`, named
+    ``<count><suffix>`` or ``<case>.<count>``) as nullable integers: ``1173``, not ``1173.0``."""
+    for col in table.columns:
+        name = str(col).rsplit(".", 1)[-1]
+        if name in {f"{c}{suffix}" for c in COUNTS}:
+            table[col] = table[col].astype(float).round().astype("Int64")
+    return table
 
 
 def cases_table(runs, per_run=None):
@@ -142,7 +156,83 @@ def cases_table(runs, per_run=None):
     if "failed_step" in table:
         table["failed_step"] = table["failed_step"].fillna(-1).astype(int)
         table["reason"] = table["reason"].fillna("")
-    return table.set_index(["run", "case"])
+    return _counts_as_integers(table.set_index(["run", "case"]))
+
+
+#: The columns of :func:`compact_table`: a column of :func:`case_table` -> its short header
+#: (``{output}`` and ``{input}`` stand for the units of the tracking error and the correction).
+COMPACT = {
+    "status": "status",
+    "rms_tracking_error": "rms e",
+    "max_tracking_error": "max |e|",
+    "rms_correction": "rms Δu",
+    "saturation_pct": "sat %",
+    "du_clips": "clips",
+    "du_clip_pct": "clip %",
+    "time_constant_agreement": "τ agr.",
+}
+
+COMPACT_WIDTH = 100
+"""Widest line of :func:`compact_table`, in characters."""
+
+
+def compact_table(table, units=None, width=COMPACT_WIDTH, legend=True) -> str:
+    """The terminal summary of a :func:`case_table`: status and metrics with short headers and 4
+    significant digits, no parameter estimates, and a line naming the units and the short
+    headers; a failed case's step and reason on lines below. No line is wider than ``width``
+    (case names are cut with ``…`` when they would not fit).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        From :func:`case_table`.
+    units : dict, optional
+        ``{"output": "m", "input": "rad"}``.
+    width : int
+    legend : bool
+        Whether to add the line that names the units and the short headers
+        (:func:`compact_legend`).
+
+    Returns
+    -------
+    str
+    """
+    cols = [c for c in COMPACT if c in table.columns]
+    header = [COMPACT[c] for c in cols]
+    body = [[format_value(v) for v in table[c]] for c in cols]
+    widths = [
+        max(len(h), *(len(v) for v in column)) for h, column in zip(header, body, strict=True)
+    ]
+    names = [str(i) for i in table.index]
+    room = max(8, width - sum(w + 2 for w in widths))
+    names = [n if len(n) <= room else n[: room - 1] + "…" for n in names]
+    first = max(len("case"), *(len(n) for n in names)) if names else len("case")
+
+    def justify(col, text, w):
+        return text.ljust(w) if col == "status" else text.rjust(w)
+
+    heads = [justify(c, h, w) for c, h, w in zip(cols, header, widths, strict=True)]
+    out = ["  ".join(["case".ljust(first), *heads]).rstrip()]
+    for i, name in enumerate(names):
+        cells = [justify(c, column[i], w) for c, column, w in zip(cols, body, widths, strict=True)]
+        out.append("  ".join([name.ljust(first), *cells]).rstrip())
+    if legend:
+        out += compact_legend(units, width).splitlines()
+    if "status" in table:
+        for name, row in table.iterrows():
+            if row["status"] != "complete" and "failed_step" in table:
+                text = f"{name}: failed at step {row['failed_step']}: {row.get('reason', '')}"
+                out += textwrap.wrap(text, width, initial_indent="   ", subsequent_indent="     ")
+    return "\n".join(out)
+
+
+def compact_legend(units=None, width=COMPACT_WIDTH) -> str:
+    """The lines under :func:`compact_table` that name the units and the short headers."""
+    units = {"output": "m", "input": "rad", **(units or {})}
+    text = (f"e: tracking error [{units['output']}], Δu: correction [{units['input']}], sat: "
+            "input at a bound, clips: steps with Δu clipped at du_max, τ agr.: median "
+            "|ln(τ_ARMAX/τ_lin)|")  # fmt: skip
+    return "\n".join(textwrap.wrap(text, width, initial_indent="   ", subsequent_indent="   "))
 
 
 # --------------------------------------------------------------------------------------------
@@ -151,7 +241,7 @@ def cases_table(runs, per_run=None):
 
 def format_value(value, digits=4) -> str:
     """A table cell as text: floats to ``digits`` significant digits, NaN as empty."""
-    if value is None:
+    if value is None or value is pd.NA:
         return ""
     if isinstance(value, (float, np.floating)):
         if math.isnan(value):
