@@ -47,9 +47,11 @@ def _attrs(overrides, plant_kind):
 
 
 def aircraft_config(
-    *, horizon=4, order=4, disturbance="none", seed=0, K=60, cases=CASES, kind="aircraft"
-):
-    """A resolved config of the shape the aircraft runs store (``kind=None``: no ``plant.kind``)."""
+    *, horizon=4, order=4, disturbance="none", seed=0, K=60, cases=CASES, kind="aircraft",
+    du_max=None, case_du_max=None,
+):  # fmt: skip
+    """A resolved config of the shape the aircraft runs store (``kind=None``: no ``plant.kind``);
+    ``du_max`` is ``controller.du_max``, ``case_du_max`` ``{case: bound}`` its ``case_overrides``."""
     plant = {"kind": kind, "name": "aerosonde", "saturation": 0.25}
     if kind is None:
         del plant["kind"]
@@ -61,7 +63,13 @@ def aircraft_config(
         "cases": list(cases),
         "plant": plant,
         "model": {"order": order, "p0": 1000.0},
-        "controller": {"W": [0.01] + [0.0] * (order - 1), "S": [0.02] * order, "U": 1000.0},
+        "controller": {
+            "W": [0.01] + [0.0] * (order - 1),
+            "S": [0.02] * order,
+            "U": 1000.0,
+            "du_max": du_max,
+            "case_overrides": {c: {"du_max": v} for c, v in (case_du_max or {}).items()},
+        },  # fmt: skip
         "noise": {"var": 50.0},
         "disturbance": {"kind": disturbance},
         "trajectory": {"name": "short"},
@@ -85,6 +93,9 @@ def aircraft_log(
     model_free=(),
     plant_kind="aircraft",
     config_kind="aircraft",
+    du_max=None,
+    case_du_max=None,
+    transient=False,
 ):
     """Write a fake aircraft log to ``path`` (a file, or a directory that gets ``log.h5``).
 
@@ -96,6 +107,13 @@ def aircraft_log(
         The root attribute ``plant_kind``; None writes none (a log of before it existed).
     config_kind : str or None
         The config's ``plant.kind``; None leaves it out.
+    du_max, case_du_max : float or None, dict
+        ``controller.du_max`` and ``{case: bound}`` of ``controller.case_overrides``: each case's
+        Δu is clipped at its bound (the override, else ``du_max``), and the clipped steps are
+        counted in its ``events_du_clips``, as a run does.
+    transient : bool
+        The estimates of every case start with a transient far larger than what follows: Θ̂ and
+        the time constant are off by +50 and ×40 over the first 5 % of the run.
     failed : dict, optional
         ``{case: step}``: that case fails at ``step`` (NaN from there, status failed).
     store_metrics : bool
@@ -139,8 +157,15 @@ def aircraft_log(
         scale = (1.0, 3.0, 6.0)[j % 3] * (1 + 0.1 * order) * (2.0 if disturbance != "none" else 1)
         e = rng.normal(0, scale, K)
         du = rng.normal(0, 0.01, K) * (case != "open_loop")
+        bound = (case_du_max or {}).get(case, du_max)
+        clips = 0 if bound is None else int((np.abs(du) > bound).sum())
+        if bound is not None:
+            du = np.clip(du, -bound, bound)
         theta = np.cumsum(rng.normal(0, 0.05, (K, 3 * order)), axis=0)
         tau = 8.0 + rng.normal(0, 1.0, K)
+        if transient:
+            theta[: max(1, K // 20)] += 50.0
+            tau[: max(1, K // 20)] *= 40.0
         tau[3] = np.inf
         tau[5] = np.nan
         arrays = {
@@ -178,7 +203,7 @@ def aircraft_log(
             "status": status,
             "failed_step": step,
             "reason": reason,
-            "events_du_clips": 0,
+            "events_du_clips": clips,
         }
     for case in model_free:
         rng = _rng("model-free", case, horizon, order, disturbance, seed, K)
@@ -203,7 +228,7 @@ def aircraft_log(
         overrides = [f"horizon={horizon}", f"model.order={order}"]
     config = aircraft_config(
         horizon=horizon, order=order, disturbance=disturbance, seed=seed, K=K,
-        cases=[*cases, *model_free], kind=config_kind,
+        cases=[*cases, *model_free], kind=config_kind, du_max=du_max, case_du_max=case_du_max,
     )  # fmt: skip
     return write_log(
         path,

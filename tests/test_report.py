@@ -5,6 +5,7 @@ preset (conf/experiment/paper.yaml) providing every figure 3-17."""
 from __future__ import annotations
 
 import io
+import os
 import re
 import shutil
 import subprocess
@@ -140,18 +141,25 @@ def test_index_links_every_figure_and_table_and_shows_the_configs(sweep):
     assert "horizon: 20" in page and "kind: paper" in page
 
 
-def chromium_image_check(index, tmp_path):
-    """Load ``index`` in headless Chromium; return (data-total, data-broken) of #image-check."""
+def chromium(index, tmp_path, *args):
+    """Run headless Chromium on ``index`` with ``args`` (``--dump-dom``, ``--screenshot=...``);
+    return its standard output."""
     proc = subprocess.run(
         [
             str(CHROMIUM), "--headless", "--no-sandbox", "--disable-gpu",
             "--disable-background-networking", "--disable-component-update", "--disable-sync",
             "--no-first-run", f"--user-data-dir={tmp_path / 'chromium'}",
-            "--virtual-time-budget=10000", "--dump-dom", index.resolve().as_uri(),
+            "--virtual-time-budget=10000", *args, index.resolve().as_uri(),
         ],
         capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-2000:]
+    return proc.stdout
+
+
+def chromium_image_check(index, tmp_path):
+    """Load ``index`` in headless Chromium; return (data-total, data-broken) of #image-check."""
+    proc = subprocess.CompletedProcess([], 0, chromium(index, tmp_path, "--dump-dom"), "")
     match = re.search(r'<p id="image-check"[^>]*>', proc.stdout)
     assert match, proc.stdout[-2000:]
     tag = match.group(0)
@@ -368,3 +376,116 @@ def test_the_paper_presets_runs_provide_every_figure_3_to_17(tmp_path, compose):
         F.FIGURES_BY_NUMBER[spec.number].draw(log)  # and it draws
     drop_one = [log for log in logs if log.config["horizon"] != 20]
     assert F.select(F.FIGURES_BY_NUMBER[5], drop_one) is None  # each run is needed
+
+
+# --------------------------------------------------------------------------------------------
+# ready for a paper (issue 14): the summary, captions, the index page's layout
+
+
+def test_the_summary_prints_compact_tables_within_100_columns(sweep):
+    _, out, _, text = sweep
+    tables = [line for line in text.splitlines()
+              if not line.startswith(("== ", "! ", "report: ", "full tables: ", "fig"))]  # fmt: skip
+    assert tables and max(len(line) for line in tables) <= 100
+    assert sum(line.startswith("case ") for line in tables) == 5  # one table per readable log
+    assert "a1" not in text.split()  # the estimates are in the files only ...
+    md = (out / "tables" / "cases.md").read_text().splitlines()
+    assert max(len(line) for line in md) > 150 and "| a1 |" in md[2]  # ... in full
+    assert f"full tables: {out / 'tables'}/cases.csv (.md, .tex)" in text
+
+
+def test_figures_have_no_title_unless_asked_and_the_caption_says_how_often_du_clipped(tmp_path):
+    path = aircraft_log(tmp_path / "run", K=60, du_max=0.004)
+    clips = read_log(path).group_attrs["cases/fixed"]["events_du_clips"]
+    plain, titled = tmp_path / "plain", tmp_path / "titled"
+    assert report(path, out=plain, stream=io.StringIO()) == 0
+    assert report(path, out=titled, stream=io.StringIO(), titles=True) == 0
+    plain_png, titled_png = (out / "fig09_tracking_error_adaptive.png" for out in (plain, titled))
+    with Image.open(plain_png) as a, Image.open(titled_png) as b:
+        assert a.size == b.size == (960, 540)
+        # the axes' top spine, a dark row across the figure: lower by a title's height in b
+        spines = [np.flatnonzero((np.asarray(im.convert("L"))[:, 200:800] < 80).mean(axis=1)
+                                 > 0.9)[0] for im in (a, b)]  # fmt: skip
+        assert spines[0] < 12 and spines[1] - spines[0] >= 15
+    name = "fig12_correction_fixed"
+    for out in (plain, titled):
+        manifest = pd.read_csv(out / "tables" / "figures.csv", index_col="figure")
+        caption = manifest.loc[name, "title"]
+        assert caption.startswith(F.FIGURES_BY_NUMBER[12].caption + ". Δu clipped at ±0.004 rad")
+        assert f"on {clips} of 60 steps ({100 * clips / 60:.3g} %)" in caption
+        assert manifest.loc["fig09_tracking_error_adaptive", "title"] == (
+            F.FIGURES_BY_NUMBER[9].caption
+        )
+        page = (out / "index.html").read_text()
+        assert f"{caption.rstrip('.')}." in page.replace("&#x27;", "'")  # under the figure
+        cases = pd.read_csv(out / "tables" / "cases.csv", index_col="case")
+        assert cases.loc["fixed", "du_clips"] == clips
+
+
+def _ids(page):
+    return re.findall(r'\sid="([^"]*)"', page)
+
+
+def test_every_id_on_the_index_page_is_unique(sweep, tmp_path):
+    _, out, _, _ = sweep
+    ids = _ids((out / "index.html").read_text())
+    assert len(ids) == len(set(ids)) and {"s-figures", "figures", "s-tables"} <= set(ids)
+    # a controller comparison too: its section and its table once each
+    for seed in (0, 1):
+        aircraft_log(tmp_path / f"seed={seed}", seed=seed, K=20, overrides=[f"seed={seed}"])
+    assert report(tmp_path, stream=io.StringIO()) == 0
+    ids = _ids((tmp_path / "report" / "index.html").read_text())
+    assert len(ids) == len(set(ids)) and {"s-comparison", "comparison"} <= set(ids)
+
+
+def test_a_sweep_page_leads_with_the_sweeps_figures_and_pairs_the_cases(sweep):
+    _, out, _, _ = sweep
+    page = (out / "index.html").read_text()
+    order = [page.index(f'id="{key}"') for key in ("s-sweep", "s-figures", "s-tables", "s-runs")]
+    assert order == sorted(order)
+    assert page.index('href="#s-sweep"') < page.index('href="#s-figures"')
+    first = re.search(r'<figure id="([^"]+)"', page).group(1)
+    assert first.startswith("sweep_")
+    rows = re.findall(r'<div class="row[^"]*">(.*?)</div>', page, flags=re.S)
+    pairs = [re.findall(r'<figure id="([^"]+)"', row) for row in rows]
+    assert ["fig09_tracking_error_adaptive", "fig10_tracking_error_fixed"] in pairs
+    assert ["fig11_correction_adaptive", "fig12_correction_fixed"] in pairs
+    metric = "sweep_rms_tracking_error_{}_disturbance=none"
+    assert [metric.format(k) for k in ("vs_horizon", "vs_order", "heatmap")] in pairs
+
+
+def _boxes(dom):
+    """Figure id -> (left, top, width, height) in CSS px, as the page's script wrote them."""
+    found = re.findall(r'<figure id="([^"]+)" data-box="([^"]+)"', dom)
+    return {name: tuple(float(v) for v in box.split()) for name, box in found}
+
+
+@pytest.mark.skipif(not CHROMIUM.exists(), reason="Debian's chromium is not installed (.ci/run)")
+@pytest.mark.parametrize("width", [1400, 600])
+def test_the_index_layout_uses_the_windows_width_in_a_browser(sweep, tmp_path, width):
+    _, out, _, _ = sweep
+    index = out / "index.html"
+    dom = chromium(index, tmp_path, f"--window-size={width},1000", "--dump-dom")
+    check = re.search(r'<p id="image-check"[^>]*>', dom).group(0)
+    viewport = int(re.search(r'data-viewport="(\d+)"', check).group(1))
+    scroll = int(re.search(r'data-scroll-width="(\d+)"', check).group(1))
+    assert viewport == width and scroll <= width  # nothing wider than the window
+    boxes = _boxes(dom)
+    assert len(boxes) == len(list(out.glob("*.png")))
+    left, right = boxes["fig09_tracking_error_adaptive"], boxes["fig10_tracking_error_fixed"]
+    if width == 1400:  # side by side, together more than 80 % of the window
+        assert left[1] == right[1] and right[0] >= left[0] + left[2]
+        assert left[2] + right[2] >= 0.8 * width
+    else:  # one under the other, each as wide as the window allows
+        assert right[1] >= left[1] + left[3] and left[0] == right[0]
+        assert left[2] >= 0.85 * (width - 15) - 48
+    shot = tmp_path / f"index_{width}.png"
+    chromium(index, tmp_path, f"--window-size={width},2400", "--hide-scrollbars",
+             f"--screenshot={shot}")  # fmt: skip
+    with Image.open(shot) as image:
+        assert image.size == (width, 2400)
+        assert np.unique(np.asarray(image.convert("L").resize((60, 120)))).size > 10  # not blank
+    keep = os.environ.get("MSEV_SCREENSHOTS")  # a folder to look at them in
+    if keep:
+        Path(keep).mkdir(parents=True, exist_ok=True)
+        shutil.copy(shot, Path(keep) / shot.name)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import matplotlib
 import numpy as np
 import pytest
 from scipy import stats
@@ -380,3 +381,252 @@ def test_a_model_free_case_has_a_panel_in_the_figures_of_the_metrics_it_has(
     assert [ax.get_title() for ax in heat.axes if ax.images] == ["adaptive", "fixed", "open_loop"]
     vs_order = figs["sweep_time_constant_agreement_vs_order"]
     assert [ax.get_title() for ax in vs_order.axes] == ["adaptive", "fixed", "open_loop"]
+
+
+# --------------------------------------------------------------------------------------------
+# figures ready for a paper (issue 14): captions, clipping, burn-in, legends, spelling
+
+
+def _display_points(ax):
+    """Every finite data point of the lines of ``ax`` (the bounds and spans too), in pixels."""
+    points = []
+    for line in ax.lines:
+        data = np.asarray(line.get_xydata(), dtype=float)
+        if line.get_transform() is not ax.transData:  # axhline: x in axes coordinates
+            data = ax.transData.inverted().transform(line.get_transform().transform(data))
+        data = data[np.isfinite(data).all(axis=1)]
+        lo, hi = ax.get_ylim()
+        data = data[(data[:, 1] >= min(lo, hi)) & (data[:, 1] <= max(lo, hi))]  # in the frame
+        points.append(ax.transData.transform(data))
+    return np.concatenate(points) if points else np.empty((0, 2))
+
+
+def assert_legend_covers_no_data(fig):
+    """The legend of every Axes, and the figure's own, is outside every Axes: no data point of
+    any line lies in its box, and the box does not overlap an Axes' frame."""
+    fig.draw_without_rendering()
+    legends = [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None] + fig.legends
+    assert legends, "no legend"
+    for legend in legends:
+        box = legend.get_window_extent()
+        for ax in fig.axes:
+            if not ax.get_visible() or not (ax.lines or ax.images):
+                continue
+            frame = ax.get_window_extent()
+            assert not box.overlaps(frame), (legend, ax.get_title())
+            points = _display_points(ax)
+            inside = (
+                (points[:, 0] >= box.x0) & (points[:, 0] <= box.x1)
+                & (points[:, 1] >= box.y0) & (points[:, 1] <= box.y1)
+            )  # fmt: skip
+            assert not inside.any(), ax.get_title()
+
+
+@pytest.fixture(scope="module")
+def clipped(tmp_path_factory):
+    """Δu bounded by controller.du_max = 0.02 for every case but fixed, whose
+    case_overrides.fixed.du_max = 0.004 clips most of its steps."""
+    root = tmp_path_factory.mktemp("clipped")
+    path = aircraft_log(root, K=200, du_max=0.02, case_du_max={"fixed": 0.004}, transient=True)
+    return read_log(path)
+
+
+def test_figures_carry_their_caption_and_draw_it_as_a_title_only_on_request(logs):
+    log = logs["n4"]
+    plain = F.fig09(log)
+    assert plain.get_suptitle() == ""  # the default: no baked-in title
+    assert F.caption(plain) == F.FIGURES_BY_NUMBER[9].caption
+    titled = F.fig09(log, titles=True)
+    assert titled.get_suptitle().replace("\n", " ") == F.FIGURES_BY_NUMBER[9].caption
+    assert len(titled.get_suptitle().splitlines()) == 2  # wrapped at TITLE_WIDTH
+    for spec in F.FIGURES:  # every figure: the same data with and without its title
+        fig = spec.draw(F.select(spec, list(logs.values())))
+        assert fig.get_suptitle() == "" and F.caption(fig).startswith(f"Figure {spec.number}.")
+
+
+def test_du_bound_is_the_cases_override_else_the_controllers(clipped):
+    from msev_cli.report.log_values import clip_summary, du_bound
+
+    assert du_bound(clipped, "fixed") == 0.004
+    assert du_bound(clipped, "adaptive") == 0.02
+    with_none = dataclasses.replace(clipped, config={
+        **clipped.config,
+        "controller": {"du_max": 0.02, "case_overrides": {"fixed": {"du_max": None}}},
+    })  # fmt: skip
+    assert du_bound(with_none, "fixed") is None and du_bound(with_none, "adaptive") == 0.02
+    no_section = dataclasses.replace(clipped, config={"T": 0.5})
+    assert du_bound(no_section, "fixed") is None
+    bound, clips, steps = clip_summary(clipped, "fixed")
+    assert (bound, steps) == (0.004, 200)
+    assert clips == clipped.group_attrs["cases/fixed"]["events_du_clips"] > 100
+
+
+def test_a_mostly_clipped_correction_shows_dots_the_bounds_and_the_clip_share(clipped, h5):
+    fig = F.fig12(clipped)
+    ax = only_axes(fig)
+    du = h5(clipped, "cases/fixed/du")
+    clips = clipped.group_attrs["cases/fixed"]["events_du_clips"]
+    assert clips / du.size >= F.DENSE_CLIPPING
+    data = ax.lines[0]
+    np.testing.assert_array_equal(data.get_xydata(), np.c_[np.arange(du.size), du])
+    assert data.get_linestyle() == "None" and data.get_marker() == "."  # dots, not a solid band
+    mean = next(ln for ln in ax.lines if ln.get_label().startswith("mean over"))
+    assert np.nanmax(np.abs(mean.get_ydata())) <= 0.004  # the running mean within the bounds
+    bounds = sorted(
+        float(ln.get_ydata()[0]) for ln in ax.lines if ln.get_linestyle() == "--"
+    )  # fmt: skip
+    assert bounds == [-0.004, 0.004]  # the override, not controller.du_max = 0.02
+    lo, hi = ax.get_ylim()
+    assert lo < -0.004 and 0.004 < hi and hi < 0.006  # the bounds in the frame, no wide margin
+    pct = f"{100 * clips / du.size:.3g} %"
+    assert f"on {clips} of {du.size} steps ({pct})" in F.caption(fig)
+    assert F.caption(fig).startswith(F.FIGURES_BY_NUMBER[12].caption + ". Δu clipped at ±0.004 rad")
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert f"bounds ±0.004 rad, clipped on {pct} of steps" in labels
+    assert_legend_covers_no_data(fig)
+
+
+def test_a_slightly_clipped_correction_stays_a_line_with_its_bounds(clipped, h5):
+    fig = F.fig11(clipped)
+    ax = only_axes(fig)
+    clips = clipped.group_attrs["cases/adaptive"]["events_du_clips"]
+    assert 0 < clips / 200 < F.DENSE_CLIPPING
+    assert ax.lines[0].get_linestyle() == "-"
+    np.testing.assert_array_equal(ax.lines[0].get_ydata(), h5(clipped, "cases/adaptive/du"))
+    bounds = sorted(float(ln.get_ydata()[0]) for ln in ax.lines[1:])
+    assert bounds == [-0.02, 0.02]
+    assert f"on {clips} of 200 steps" in F.caption(fig)
+    assert_legend_covers_no_data(fig)
+
+
+def test_an_unclipped_correction_far_from_its_bound_has_no_bounds_and_no_note(tmp_path):
+    log = read_log(aircraft_log(tmp_path, K=60, du_max=1.0))
+    fig = F.fig12(log)
+    ax = only_axes(fig)
+    assert len(ax.lines) == 1 and ax.get_legend() is None
+    assert F.caption(fig) == F.FIGURES_BY_NUMBER[12].caption
+    assert ax.get_ylim()[1] < 0.1  # the data's scale, not the bound's
+
+
+@pytest.mark.parametrize("draw", [F.fig13, F.fig14], ids=["fig13", "fig14"])
+def test_the_y_range_is_set_after_the_burn_in_and_the_transient_is_shaded(clipped, draw):
+    from msev_cli.metrics import BURN_IN
+
+    fig = draw(clipped)
+    ax = only_axes(fig)
+    start = int(BURN_IN * 200)
+    late = np.concatenate([ln.get_ydata()[start:] for ln in ax.lines])
+    early = np.concatenate([ln.get_ydata()[:start] for ln in ax.lines])
+    late, early = late[np.isfinite(late)], early[np.isfinite(early)]
+    lo, hi = ax.get_ylim()
+    assert lo <= late.min() and late.max() <= hi
+    assert hi - lo <= 1.2 * (late.max() - late.min())  # set by the data after the burn-in
+    assert early.max() > hi  # the transient leaves the frame ...
+    assert np.nanmax(ax.lines[0].get_ydata()) == np.nanmax(ax.lines[0].get_xydata()[:, 1])
+    full = np.asarray(clipped["cases/adaptive/time_constant" if draw is F.fig14
+                              else "cases/adaptive/theta"], dtype=float)  # fmt: skip
+    assert len(ax.lines[-1].get_xdata()) == full.shape[0]  # ... and is drawn, not cut
+    (span,) = [p for p in ax.patches if p.get_label().startswith("transient")]
+    x0, x1 = span.get_x(), span.get_x() + span.get_width()
+    assert (x0, x1) == (-0.5, start - 0.5)
+    assert f"k < {start} ({BURN_IN * 100:g} % of the run)" in span.get_label()
+    assert any(t.get_text().startswith("↑ to ") for t in ax.texts)  # how far it goes
+    assert_legend_covers_no_data(fig)
+
+
+def test_without_a_transient_the_y_range_holds_every_value(logs):
+    ax = only_axes(F.fig13(logs["n4"]))
+    values = np.concatenate([ln.get_ydata() for ln in ax.lines])
+    lo, hi = ax.get_ylim()
+    assert lo <= values.min() or not any(t.get_text().startswith("↓") for t in ax.texts)
+    assert hi >= values.max() or any(t.get_text().startswith("↑") for t in ax.texts)
+
+
+def test_spelling_is_msevs_british_linearised_in_captions_and_legends(logs):
+    for spec in F.FIGURES:
+        assert "lineariz" not in spec.caption.lower(), spec.name
+    fig = F.fig14(logs["n4o2"])
+    texts = [F.caption(fig), *(t.get_text() for t in only_axes(fig).get_legend().get_texts())]
+    assert any("linearised 12th-order model" in t for t in texts[1:])
+    assert "linearised 12th-order model (solid)" in texts[0]
+    assert not [t for t in texts if "lineariz" in t.lower()]
+
+
+@pytest.mark.parametrize("number", [13, 14, 11])
+def test_legends_of_paper_figures_sit_above_the_axes(logs, number):
+    spec = F.FIGURES_BY_NUMBER[number]
+    fig = spec.draw(F.select(spec, list(logs.values())))
+    if number == 11:  # no legend without bounds: one line says nothing a caption does not
+        assert only_axes(fig).get_legend() is None
+        return
+    assert_legend_covers_no_data(fig)
+
+
+# --------------------------------------------------------------------------------------------
+# sweep figures: colour bars, constant fields, coinciding lines, legends
+
+
+def _pivot(case, frame):
+    from msev_cli.report.sweep_aggregation import Pivot
+
+    return Pivot({}, case, "m", frame, frame * np.nan)
+
+
+def test_a_heat_maps_colour_bar_spans_the_data_and_a_constant_field_has_none():
+    import pandas as pd
+
+    from msev_cli.report.sweep_figures import CONSTANT_COLOUR, _heatmap
+
+    index = pd.Index([2, 4], name="horizon")
+    zeros = pd.DataFrame({2: [0.0, 0.0], 3: [0.0, 0.0]}, index=index)  # a saturation of 0 %
+    flat = pd.DataFrame({2: [150.0, 150.0], 3: [150.0, 150.0]}, index=index)  # the open loop
+    varied = pd.DataFrame({2: [1.5, 2.0], 3: [2.5, 4.0]}, index=index)
+    fig = _heatmap([_pivot("a", varied), _pivot("b", zeros), _pivot("c", flat)], "t", "x [%]")
+    fig.draw_without_rendering()
+    images = {ax.get_title(): ax.images[0] for ax in fig.axes if ax.images}
+    bar = images["a"].colorbar
+    assert images["a"].get_clim() == (1.5, 4.0) and bar.ax.get_ylim() == (1.5, 4.0)
+    for name, value in (("b", 0.0), ("c", 150.0)):
+        image = images[name]
+        assert image.colorbar is None, name  # no scale offering values the field never takes
+        assert {tuple(image.cmap(image.norm(v))) for v in image.get_array().ravel()} == {
+            tuple(matplotlib.colors.to_rgba(CONSTANT_COLOUR))
+        }
+        np.testing.assert_array_equal(image.get_array(), np.full((2, 2), value))
+    side = {ax.get_title(): [c.get_ylabel() for c in ax.child_axes] for ax in fig.axes}
+    assert side["b"] == ["constant: 0 %"]
+    assert side["c"] == ["x [%]\nconstant: 150 %"]  # the last panel names the metric
+
+
+def test_coinciding_lines_have_nested_markers_and_distinct_dashes():
+    import pandas as pd
+
+    from msev_cli.report.sweep_figures import _against
+
+    index = pd.Index([2, 4, 8], name="horizon")
+    same = pd.DataFrame({2: [7.5, 7.5, 7.5], 3: [7.5, 7.5, 7.5], 4: [7.5, 7.5, 7.5]}, index=index)
+    apart = pd.DataFrame({2: [1.0, 2.0, 3.0], 3: [3.0, 2.0, 1.0], 4: [2.0, 2.0, 2.0]}, index=index)
+    fig = _against([_pivot("open_loop", same), _pivot("adaptive", apart)], "t", "m", axis="N")
+    for ax in fig.axes:
+        lines = {ln.get_label(): ln for ln in ax.lines}
+        assert list(lines) == ["n = 2", "n = 3", "n = 4"]
+        styles = [(ln.get_marker(), ln.get_linestyle()) for ln in lines.values()]
+        assert len({m for m, _ in styles}) == 3 and len({s for _, s in styles}) == 3
+        sizes = [ln.get_markersize() for ln in lines.values()]
+        assert sizes == sorted(sizes, reverse=True) and len(set(sizes)) == 3  # nested
+        assert all(ln.get_markerfacecolor() == "none" for ln in lines.values())  # open
+    same_styles = [[(ln.get_marker(), ln.get_color()) for ln in ax.lines] for ax in fig.axes]
+    assert same_styles[0] == same_styles[1]  # one style per label over the panels
+    assert "nested markers" in F.caption(fig)
+    assert [ax.get_legend() for ax in fig.axes] == [None, None] and len(fig.legends) == 1
+    assert_legend_covers_no_data(fig)
+
+
+def test_every_sweep_figures_legend_is_outside_its_panels(sweep):
+    _, figs = sweep
+    for name, fig in figs.items():
+        if "heatmap" in name:
+            assert not fig.legends, name
+            continue
+        assert all(ax.get_legend() is None for ax in fig.axes), name
+        assert_legend_covers_no_data(fig)

@@ -428,3 +428,89 @@ def test_case_orders_merge_keeping_each_logs_order():
         "adaptive", "fixed", "open_loop",
     ]  # fmt: skip
     assert _merge_case_orders([["pid"], ["lqg"]]) == ["pid", "lqg"] and _merge_case_orders([]) == []
+
+
+# --------------------------------------------------------------------------------------------
+# the clip count beside the saturation; the comparison; the terminal's compact tables (issue 14)
+
+
+def test_the_clip_count_and_share_sit_beside_the_saturation_in_the_cases_table(tmp_path):
+    path = aircraft_log(tmp_path / "a", K=50, du_max=0.02, case_du_max={"fixed": 0.004})
+    log = read_log(path)
+    table = case_table(log)
+    columns = list(table.columns)
+    at = columns.index("saturation_pct")
+    assert columns[at : at + 3] == ["saturation_pct", "du_clips", "du_clip_pct"]
+    assert table["du_clips"].dtype == "Int64"
+    for case in log.cases:
+        clips = log.group_attrs[f"cases/{case}"]["events_du_clips"]
+        assert table.loc[case, "du_clips"] == clips
+        assert table.loc[case, "du_clip_pct"] == pytest.approx(100 * clips / 50)
+    assert table.loc["fixed", "du_clips"] > table.loc["adaptive", "du_clips"] > 0
+    assert table.loc["open_loop", "du_clips"] == 0
+    stacked = cases_table([Run("a", path, log)])
+    assert stacked.loc[("a", "fixed"), "du_clips"] == table.loc["fixed", "du_clips"]
+    md = to_markdown(stacked)
+    assert "| du_clips |" in md and f"| {table.loc['fixed', 'du_clips']} |" in md  # no ".0"
+
+
+def test_a_log_without_the_clip_count_has_no_clip_columns(tmp_path):
+    import h5py
+
+    path = aircraft_log(tmp_path, K=30)
+    with h5py.File(path, "a") as f:
+        for case in ("adaptive", "fixed", "open_loop"):
+            del f[f"cases/{case}"].attrs["events_du_clips"]
+    table = case_table(read_log(path))
+    assert "du_clips" not in table and "du_clip_pct" not in table
+
+
+def test_the_jobs_table_has_the_clip_count_the_pivots_its_share_only(tmp_path, synthetic_sweep):
+    runs = synthetic_sweep(tmp_path, horizons=(2, 4), orders=(2,), K=30, du_max=0.01)
+    jobs = jobs_table(runs)
+    assert jobs["fixed.du_clips"].dtype == "Int64"
+    for run in runs:
+        clips = run.log.group_attrs["cases/fixed"]["events_du_clips"]
+        assert jobs.loc[run.label, "fixed.du_clips"] == clips
+    metrics = {p.metric for p in pivots(jobs)}
+    assert "du_clip_pct" in metrics and "du_clips" not in metrics
+
+
+def test_the_comparison_table_has_saturation_and_clips_per_case(tmp_path):
+    from msev_cli.report.comparison import comparison_table
+
+    runs = []
+    for seed in (0, 1, 2):
+        path = aircraft_log(tmp_path / f"seed={seed}", seed=seed, K=40, du_max=0.005,
+                            overrides=[f"seed={seed}"])  # fmt: skip
+        runs.append(Run(f"seed={seed}", path, read_log(path)))
+    numeric, display = comparison_table(runs)
+    clips = [r.log.group_attrs["cases/fixed"]["events_du_clips"] for r in runs]
+    assert numeric.loc["fixed", "du_clips.mean"] == pytest.approx(np.mean(clips))
+    assert numeric.loc["fixed", "du_clips.ci95"] == pytest.approx(ci95(clips))
+    assert numeric.loc["fixed", "du_clip_pct.mean"] == pytest.approx(100 * np.mean(clips) / 40)
+    shown = list(display.columns)
+    at = shown.index("saturation_pct")
+    assert shown[at : at + 3] == ["saturation_pct", "du_clips", "du_clip_pct"]
+
+
+def test_the_compact_table_fits_100_columns_and_names_its_headers(tmp_path):
+    from msev_cli.report.tables import COMPACT_WIDTH, compact_table
+
+    path = aircraft_log(tmp_path, K=40, du_max=0.01, model_free=MODEL_FREE, failed={"fixed": 20})
+    table = case_table(read_log(path))
+    full = to_markdown(table)
+    assert max(len(line) for line in full.splitlines()) > 150  # what the files hold
+    text = compact_table(table)
+    lines = text.splitlines()
+    assert COMPACT_WIDTH == 100 and max(len(line) for line in lines) <= 100
+    assert lines[0].split() == ["case", "status", "rms", "e", "max", "|e|", "rms", "Δu", "sat",
+                                "%", "clips", "clip", "%", "τ", "agr."]  # fmt: skip
+    rows = {line.split()[0]: line.split() for line in lines[1:5]}
+    assert set(rows) == {"adaptive", "fixed", "open_loop", "pid"}
+    assert rows["fixed"][1] == "failed" and rows["pid"][1] == "complete"
+    assert rows["adaptive"][6] == str(table.loc["adaptive", "du_clips"])
+    assert any("fixed: failed at step 20: |tracking error|" in line for line in lines)
+    assert "clips: steps with Δu clipped at du_max" in " ".join(line.strip() for line in lines)
+    long = table.rename(index={"pid": "a_case_name_" * 8})
+    assert max(len(line) for line in compact_table(long).splitlines()) <= 100

@@ -314,7 +314,7 @@ def report(path, out=None, formats=("png",), stream=None, titles=False) -> int:
             title, is_wide = finish(fig), wide(fig)
             files = _save(fig, out_dir, name, formats)
             figures.append(FigureEntry(name, title, files, "all runs", None, "comparison",
-                                       wide=is_wide))  # fmt: skip
+                                       group="comparison", wide=is_wide))  # fmt: skip
     for spec in FIGURES:
         tag = f"fig{spec.number:02d}"
         log = select(spec, logs)

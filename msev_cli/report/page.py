@@ -90,6 +90,7 @@ figure { margin: 0; min-width: 0; }
 figure img { display: block; width: 100%; max-width: 1200px; height: auto;
              border: 1px solid #eee; }
 .row.wide figure img { max-width: 1800px; }
+.row > figure:only-child { max-width: 960px; }
 figcaption { font-size: 0.9em; color: #444; max-width: 1200px; }
 table.data { border-collapse: collapse; font-size: 0.8em; margin: 0.5em 0; }
 table.data td, table.data th { border: 1px solid #ccc; padding: 2px 6px; text-align: right; }
