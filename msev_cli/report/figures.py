@@ -116,12 +116,28 @@ def new_figure(title, nrows=1, ncols=1, figsize=FIGSIZE):
 
 
 def caption(fig) -> str:
-    """The caption of a figure of the report: its title and any notes (:func:`add_note`)."""
+    """The caption of a figure of the report: its title and any notes (:func:`add_note`).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        A figure made by :func:`new_figure`.
+
+    Returns
+    -------
+    str
+    """
     return fig.get_label()
 
 
 def add_note(fig, note):
-    """Append the sentence ``note`` to the caption of ``fig``."""
+    """Append the sentence ``note`` to the caption of ``fig`` (after a full stop).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    note : str
+    """
     text = caption(fig).rstrip()
     if text and not text.endswith((".", "!", "?")):
         text += "."
@@ -129,7 +145,17 @@ def add_note(fig, note):
 
 
 def add_title(fig):
-    """Draw the caption of ``fig`` into it as its title (wrapped at :data:`TITLE_WIDTH`)."""
+    """Draw the caption of ``fig`` into it as its title (wrapped at :data:`TITLE_WIDTH`).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``fig``.
+    """
     with matplotlib.rc_context(STYLE):
         fig.suptitle(
             textwrap.fill(caption(fig), TITLE_WIDTH, break_on_hyphens=False),
@@ -139,8 +165,21 @@ def add_title(fig):
 
 
 def legend_above(ax, ncol=None, **kwargs):
-    """A legend of ``ax`` in one row above the axes, outside them (it covers no data); None when
-    ``ax`` has no labelled artist."""
+    """A legend of ``ax`` above the axes, outside them, so that it covers no data.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    ncol : int, optional
+        Columns; by default one row when the labels fit :data:`LEGEND_CHARS`, else two rows.
+    **kwargs
+        Passed to :meth:`matplotlib.axes.Axes.legend`.
+
+    Returns
+    -------
+    matplotlib.legend.Legend or None
+        None when ``ax`` has no labelled artist.
+    """
     handles, labels = ax.get_legend_handles_labels()
     if not handles:
         return None

@@ -138,8 +138,20 @@ _NO_BOUND = object()
 
 
 def du_bound(log, name):
-    """The bound on |Δu| that case ``name`` ran with: its ``controller.case_overrides.<name>.du_max``
-    when the config has one, else ``controller.du_max``; None for no bound (or no such key)."""
+    """The bound on |Δu| that case ``name`` ran with.
+
+    Parameters
+    ----------
+    log : msev_cli.log.RunLog
+    name : str
+        A case of the log.
+
+    Returns
+    -------
+    float or None
+        ``controller.case_overrides.<name>.du_max`` when the config has that key (None in it
+        meaning no bound), else ``controller.du_max``; None for no bound or no such key.
+    """
     controller = log.config.get("controller")
     if not isinstance(controller, dict):
         return None
@@ -155,7 +167,18 @@ def du_bound(log, name):
 
 
 def clip_summary(log, name):
-    """``(bound, clips, steps)`` of case ``name``: :func:`du_bound`, the number of steps whose Δu
-    was clipped at it (None when the log does not say) and the number of steps run."""
+    """How often case ``name`` clipped its correction.
+
+    Parameters
+    ----------
+    log : msev_cli.log.RunLog
+    name : str
+
+    Returns
+    -------
+    (bound, clips, steps) : (float or None, int or None, int)
+        :func:`du_bound`; the number of steps whose Δu was clipped at it (the case's
+        ``events_du_clips``; None when the log does not say); the number of steps run.
+    """
     clips, steps = _clips_and_steps(log, name, log.case(name))
     return du_bound(log, name), (None if np.isnan(clips) else int(clips)), steps

@@ -196,8 +196,20 @@ def _figure_legend(fig, axes):
 
 
 def is_constant(values, rel=MIN_SPAN) -> bool:
-    """Whether the finite ``values`` differ by less than ``rel`` × their largest magnitude (all
-    zeros included): a field shown as constant."""
+    """Whether a heat-map panel is a constant field.
+
+    Parameters
+    ----------
+    values : array_like
+    rel : float
+        Relative spread below which the values count as one.
+
+    Returns
+    -------
+    bool
+        True when the finite ``values`` differ by at most ``rel`` × their largest magnitude (all
+        zeros, or no value at all, included).
+    """
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v)]
     if v.size == 0:

@@ -227,7 +227,19 @@ def compact_table(table, units=None, width=COMPACT_WIDTH, legend=True) -> str:
 
 
 def compact_legend(units=None, width=COMPACT_WIDTH) -> str:
-    """The lines under :func:`compact_table` that name the units and the short headers."""
+    """The lines under :func:`compact_table` that name the units and the short headers.
+
+    Parameters
+    ----------
+    units : dict, optional
+        ``{"output": "m", "input": "rad"}``.
+    width : int
+        The widest line.
+
+    Returns
+    -------
+    str
+    """
     units = {"output": "m", "input": "rad", **(units or {})}
     text = (f"e: tracking error [{units['output']}], Δu: correction [{units['input']}], sat: "
             "input at a bound, clips: steps with Δu clipped at du_max, τ agr.: median "
