@@ -35,7 +35,11 @@ def test_run_writes_log_under_hydra_run_dir_and_report_prints_table(tmp_path, ms
     assert log.complete and log.config["samples"] == 50
     rep = msev("report", "one", cwd=tmp_path)
     assert rep.returncode == 0, rep.stderr
-    assert "rms_tracking_error" in rep.stdout and "adaptive" in rep.stdout and "a1" in rep.stdout
+    # the terminal's compact table; the full one, with the parameters, in the report's files
+    assert "rms e" in rep.stdout and "clips" in rep.stdout and "adaptive" in rep.stdout
+    assert "a1" in (tmp_path / "one" / "report" / "tables" / "cases.md").read_text()
+    titled = msev("report", "one", "--titles", "--out", "titled", cwd=tmp_path)
+    assert titled.returncode == 0, titled.stderr
 
 
 def test_default_run_dir_is_runs_timestamp(tmp_path, msev):

@@ -98,10 +98,12 @@ def test_light_logs_keep_the_metrics_and_the_figures_series(tmp_path, msev, cach
     from msev_cli.simulate import LIGHT_DATASETS
 
     args = [*AIRCRAFT, f"cache_dir={cache}"]
-    assert msev("run", *args, "hydra.run.dir=full", cwd=tmp_path).returncode == 0
-    proc = msev("run", *args, "log=light", "hydra.run.dir=light", cwd=tmp_path)
+    # the same run directory name, so that the reports label the run alike
+    assert msev("run", *args, "hydra.run.dir=full/run", cwd=tmp_path).returncode == 0
+    proc = msev("run", *args, "log=light", "hydra.run.dir=light/run", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
-    full, light = read_log(tmp_path / "full" / "log.h5"), read_log(tmp_path / "light" / "log.h5")
+    full = read_log(tmp_path / "full" / "run" / "log.h5")
+    light = read_log(tmp_path / "light" / "run" / "log.h5")
     kept = {
         k for k in full.data if not k.startswith("cases/") or k.split("/")[-1] in LIGHT_DATASETS
     }
@@ -110,13 +112,19 @@ def test_light_logs_keep_the_metrics_and_the_figures_series(tmp_path, msev, cach
         np.testing.assert_array_equal(light.data[key], full.data[key], err_msg=key)
     assert light.group_attrs["cases/adaptive"]["events_du_clips"] == full.group_attrs[
         "cases/adaptive"]["events_du_clips"]  # fmt: skip
-    assert (tmp_path / "light" / "log.h5").stat().st_size < 0.6 * (
-        tmp_path / "full" / "log.h5").stat().st_size  # fmt: skip
-    # the report draws the closed-loop figures and the tables from it as from a full log
-    report = msev("report", "light", "--out", "rep", cwd=tmp_path)
-    assert report.returncode == 0, report.stderr
+    assert light.path.stat().st_size < 0.6 * full.path.stat().st_size
+    # the report makes the same figures and tables of it as of the full log
+    for name in ("full", "light"):
+        report = msev("report", f"{name}/run", "--out", f"rep-{name}", cwd=tmp_path)
+        assert report.returncode == 0, report.stderr
+    made = {name: sorted(p.name for p in (tmp_path / f"rep-{name}").rglob("*") if p.is_file())
+            for name in ("full", "light")}  # fmt: skip
+    assert made["light"] == made["full"]
     for name in ("tracking_error_adaptive", "correction_fixed", "estimated_a", "time_constants"):
-        assert list((tmp_path / "rep").rglob(f"*{name}*")), name
+        assert any(name in f for f in made["light"]), name
+    for table in ("cases.csv", "cases.md"):
+        texts = [(tmp_path / f"rep-{n}" / "tables" / table).read_text() for n in ("full", "light")]
+        assert texts[0] == texts[1], table
 
 
 @pytest.mark.parametrize(

@@ -46,6 +46,9 @@ KEYS = {
     "progress": "progress bars on a terminal",
     "cache_dir": "where the nominal control and the prior model are cached",
     "resume": "skip a job whose directory already holds a complete log",
+    "log": "full, or light: the metrics and the series of the figures",
+    "montecarlo.seeds": "N seeds from `seed` on in one job, on warm workers",
+    "montecarlo.jobs": "worker processes of montecarlo.seeds (-1: every core)",
 }
 
 HIDDEN_OPTIONS = {"controller": {"laws"}}  # sub-groups, not options
@@ -124,6 +127,7 @@ def text():
         "  msev run horizon=4 noise.var=50          msev run -m horizon=2,4,20 model.order=2,3,4",
         "  msev run \"cases=[adaptive,lqg,pid]\"      msev run -m hydra/launcher=joblib seed='range(0,20)'",
         "  msev run plant=armax model.order=2       msev run -m +experiment=paper",
+        "  msev run montecarlo.seeds=1000 log=light",
         "then: msev report runs/<timestamp>. Every key: msev run --cfg job; docs/config.md.",
         "Hydra's own flags: msev run --hydra-help.",
     ]

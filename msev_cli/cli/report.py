@@ -32,6 +32,11 @@ def report_parser():
         "--format", default="png", metavar="FMT[,FMT]",
         help="figure formats, comma-separated, among png, pdf, svg (default: png)",
     )  # fmt: skip
+    parser.add_argument(
+        "--titles", action=argparse.BooleanOptionalAction, default=False,
+        help="draw each figure's caption into it as its title (default: none; the captions are "
+        "in tables/figures.csv and under each figure in index.html)",
+    )  # fmt: skip
     return parser
 
 
@@ -39,7 +44,7 @@ def cmd_report(args):
     from ..report import report
 
     opts = report_parser().parse_args(args)
-    return report(opts.path, out=opts.out, formats=opts.format)
+    return report(opts.path, out=opts.out, formats=opts.format, titles=opts.titles)
 
 
 # --------------------------------------------------------------------------------------------

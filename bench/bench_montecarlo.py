@@ -1,0 +1,144 @@
+"""Benchmark: many seeds of the default experiment, a sweep over seed against Monte Carlo mode
+(issue 15 §1, §4).
+
+The same N seeds of the default experiment (three cases, 1200 samples, nominal cache warm) run in
+one session, both ways, each in a fresh ``msev`` process timed from start to exit:
+
+- the sweep: ``msev run -m seed=range(S,S+N) hydra/launcher=joblib`` (a job per seed, every core);
+- Monte Carlo mode: ``msev run seed=S montecarlo.seeds=N log=light`` (one job, warm workers on
+  every core).
+
+It prints both wall times, their ratio (the requirement: at least 5), the time that 1000 seeds take
+in Monte Carlo mode extrapolated from N (the requirement: at most 2 minutes on 2 cores), the disk
+use per seed of both log levels, and the peak memory (the proportional set size, PSS, summed over
+the process tree, sampled every 0.1 s) of each run. Exits 1 when a requirement is not met.
+
+``--seeds N`` sets N (default 40); ``--thousand`` also runs the 1000 seeds themselves, full and light
+logs, and reports their wall time, peak memory and disk use.
+
+Run: ``make bench`` or ``.venv/bin/python bench/bench_montecarlo.py [--seeds N] [--thousand]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+MIN_RATIO = 5.0
+MAX_THOUSAND_S = 120.0
+
+
+def _tree(root):
+    """PIDs of ``root`` and all its descendants, from /proc."""
+    children = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+        except (OSError, IndexError, ValueError):
+            continue
+        children.setdefault(ppid, []).append(int(stat.parent.name))
+    out, todo = [], [root]
+    while todo:
+        pid = todo.pop()
+        out.append(pid)
+        todo += children.get(pid, [])
+    return out
+
+
+def _pss_bytes(pid):
+    try:
+        for line in Path(f"/proc/{pid}/smaps_rollup").read_text().splitlines():
+            if line.startswith("Pss:"):
+                return int(line.split()[1]) * 1024
+    except (OSError, ValueError):
+        pass
+    return 0
+
+
+def timed(cmd, cwd):
+    """Run ``cmd``; return (wall seconds, peak PSS of its process tree in bytes)."""
+    start = time.perf_counter()
+    proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    peak = [0]
+
+    def sample():
+        while proc.poll() is None:
+            peak[0] = max(peak[0], sum(_pss_bytes(p) for p in _tree(proc.pid)))
+            time.sleep(0.1)
+
+    watcher = threading.Thread(target=sample, daemon=True)
+    watcher.start()
+    _, err = proc.communicate()
+    wall = time.perf_counter() - start
+    watcher.join()
+    if proc.returncode != 0:
+        sys.exit(f"failed ({proc.returncode}): {' '.join(cmd)}\n{err.decode()[-2000:]}")
+    return wall, peak[0]
+
+
+def disk(path):
+    return sum(p.stat().st_size for p in Path(path).rglob("*") if p.is_file())
+
+
+def logs_bytes(path):
+    return sum(p.stat().st_size for p in Path(path).rglob("log.h5"))
+
+
+def msev(*args):
+    return [sys.executable, "-m", "msev_cli", "run", *args, "progress=false"]
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--seeds", type=int, default=40, help="N seeds of each way (default 40)")
+    parser.add_argument("--thousand", action="store_true", help="also run 1000 seeds, both levels")
+    opts = parser.parse_args(argv)
+    n, first = opts.seeds, 1000
+    cores = len(os.sched_getaffinity(0))
+    ok = True
+    with tempfile.TemporaryDirectory() as tmp:
+        cache = f"cache_dir={os.path.join(tmp, 'cache')}"
+        # fill the nominal-control and prior caches (and numba's) before anything is timed
+        subprocess.run(msev(cache, "hydra.run.dir=warm"), cwd=tmp, check=True,
+                       capture_output=True)  # fmt: skip
+        sweep, sweep_mem = timed(msev("-m", f"seed=range({first},{first + n})",
+                                      "hydra/launcher=joblib", cache, "hydra.sweep.dir=sweep"),
+                                 tmp)  # fmt: skip
+        mc, mc_mem = timed(msev(f"seed={first}", f"montecarlo.seeds={n}", "log=light", cache,
+                                "hydra.run.dir=mc"), tmp)  # fmt: skip
+        full_per_seed = logs_bytes(Path(tmp) / "sweep") / n
+        light_per_seed = logs_bytes(Path(tmp) / "mc") / n
+        ratio = sweep / mc
+        thousand = mc / n * 1000
+        print(f"{n} seeds of the default experiment on {cores} cores, nominal cache warm:")
+        print(f"  -m seed=... hydra/launcher=joblib: {sweep:7.2f} s wall ({sweep / n:.3f} s a seed)"
+              f", peak PSS {sweep_mem / 2**20:.0f} MiB")  # fmt: skip
+        print(f"  montecarlo.seeds={n} log=light:    {mc:7.2f} s wall ({mc / n:.3f} s a seed)"
+              f", peak PSS {mc_mem / 2**20:.0f} MiB")  # fmt: skip
+        print(f"  ratio sweep / Monte Carlo: {ratio:.2f} (at least {MIN_RATIO:g})")
+        print(f"  1000 seeds extrapolated: {thousand:.0f} s (at most {MAX_THOUSAND_S:g} s)")
+        print(f"  log per seed: full {full_per_seed / 2**20:.2f} MiB, light "
+              f"{light_per_seed / 2**20:.2f} MiB; 1000 seeds: full {full_per_seed * 1e3 / 2**30:.2f}"
+              f" GiB, light {light_per_seed * 1e3 / 2**30:.2f} GiB")  # fmt: skip
+        ok = ratio >= MIN_RATIO and thousand <= MAX_THOUSAND_S
+        if opts.thousand:
+            for level in ("light", "full"):
+                wall, mem = timed(msev(f"montecarlo.seeds=1000", f"log={level}", cache,
+                                       f"hydra.run.dir=k-{level}"), tmp)  # fmt: skip
+                size = disk(Path(tmp) / f"k-{level}")
+                print(f"  1000 seeds, log={level}: {wall:.1f} s wall, peak PSS "
+                      f"{mem / 2**20:.0f} MiB, {size / 2**30:.2f} GiB on disk")  # fmt: skip
+                if level == "light":
+                    ok = ok and wall <= MAX_THOUSAND_S
+                ok = ok and mem < 2 * 2**30
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
