@@ -28,6 +28,28 @@ from .plant.time_constants import dominant_time_constant_continuous
 FORMAT = 1
 
 
+def dithered_inputs(nominal, samples, dither_std, seed, lo, hi):
+    """The inputs of the identification flight: the nominal control of its first ``samples``
+    samples plus a white elevator dither of standard deviation ``dither_std`` from its own stream
+    (``seed``, independent of the run's), the elevator clipped to [lo, hi]."""
+    P = min(int(samples), len(nominal.u))
+    rng = np.random.default_rng([int(seed), 0x5EED])
+    dither = dither_std * rng.standard_normal(P)
+    u = nominal.u[:P].copy()
+    u[:, st.DE] = np.clip(u[:, st.DE] + dither, lo, hi)
+    return u
+
+
+def prior_from_flight(z, nominal, u, order, p0):
+    """The prior [a, b, d]: eq. (12) run offline on the identification flight, y = Z − Z_nom of
+    the flown ``z`` (samples 0 … P−1) and u = the elevator's deviation from the nominal."""
+    P = len(u)
+    y = z[:P] - nominal.x[:P, st.Z]
+    du = u[:, st.DE] - nominal.u[:P, st.DE]
+    theta, _ = estimate(y, du, order, p0=p0)
+    return theta[-1]
+
+
 def identify_prior(aircraft, nominal, T, order, samples, dither_std, seed, p0=1000.0):
     """The prior ARMAX model [a, b, d] of order ``order`` from a dithered flight of the model.
 
@@ -49,16 +71,10 @@ def identify_prior(aircraft, nominal, T, order, samples, dither_std, seed, p0=10
     p0 : float
         Initial covariance of the offline estimator.
     """
-    P = min(int(samples), len(nominal.u))
-    rng = np.random.default_rng([int(seed), 0x5EED])
-    dither = dither_std * rng.standard_normal(P)
-    u = nominal.u[:P].copy()
-    u[:, st.DE] = np.clip(u[:, st.DE] + dither, -aircraft.saturation, aircraft.saturation)
+    limit = aircraft.saturation
+    u = dithered_inputs(nominal, samples, dither_std, seed, -limit, limit)
     x = aircraft.simulate(0.0, nominal.x[0], u, T=T)
-    y = x[:P, st.Z] - nominal.x[:P, st.Z]
-    du = u[:, st.DE] - nominal.u[:P, st.DE]
-    theta, _ = estimate(y, du, order, p0=p0)
-    return theta[-1]
+    return prior_from_flight(x[:, st.Z], nominal, u, order, p0)
 
 
 def linearized_time_constants(aircraft, nominal, T):

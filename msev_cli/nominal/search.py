@@ -22,15 +22,47 @@ from .kernels import PENALTY, deflection_cost, secant_search, snap_to_bound
 from .result import NominalResult, check_feasibility
 from .settings import validate, validate_run
 
-__all__ = ["bounded_search", "compute_nominal", "fminbound", "run_search"]
+__all__ = [
+    "bounded_search",
+    "bounded_search_cost",
+    "compute_nominal",
+    "cost_search",
+    "fminbound",
+    "fminbound_cost",
+    "nelder_mead_cost",
+    "run_search",
+    "secant_search_cost",
+    "snap_cost",
+]
+
+
+def fminbound_cost(cost, a, b, xatol, maxfun):
+    """Brent's bounded minimisation of ``cost(δE)`` over [a, b], counting the evaluations that
+    left the plant's domain (cost :data:`~msev_cli.nominal.kernels.PENALTY`).
+
+    :func:`scipy.optimize.minimize_scalar` with ``method="bounded"`` (``xatol``, ``maxiter =
+    maxfun``). Returns ``(xf, fx, nfev, npen)``: the minimiser, its cost, the evaluations, and
+    those that left the domain.
+    """
+    from scipy.optimize import minimize_scalar
+
+    penalised = [0]
+
+    def counted(de):
+        f = cost(de)
+        penalised[0] += f >= PENALTY
+        return f
+
+    res = minimize_scalar(
+        counted, bounds=(a, b), method="bounded", options={"xatol": xatol, "maxiter": maxfun}
+    )
+    return float(res.x), float(res.fun), int(res.nfev), penalised[0]
 
 
 def fminbound(a, b, xatol, maxfun, t0, x0, params, T, n_sub, horizon, table, mode):
     """Brent's bounded minimisation of the cost of eq. (31) over δE in [a, b].
 
-    :func:`scipy.optimize.minimize_scalar` with ``method="bounded"`` (``xatol``, ``maxiter =
-    maxfun``) on the compiled :func:`~msev_cli.nominal.kernels.deflection_cost`, counting the
-    evaluations that left the plant's domain.
+    :func:`fminbound_cost` on the compiled :func:`~msev_cli.nominal.kernels.deflection_cost`.
 
     Parameters
     ----------
@@ -54,19 +86,48 @@ def fminbound(a, b, xatol, maxfun, t0, x0, params, T, n_sub, horizon, table, mod
         Evaluations whose prediction left the plant's domain (cost
         :data:`~msev_cli.nominal.kernels.PENALTY`).
     """
-    from scipy.optimize import minimize_scalar
-
-    penalised = [0]
 
     def cost(de):
-        f = deflection_cost(de, t0, x0, params, T, n_sub, horizon, table, mode)
-        penalised[0] += f >= PENALTY
-        return f
+        return deflection_cost(de, t0, x0, params, T, n_sub, horizon, table, mode)
 
-    res = minimize_scalar(
-        cost, bounds=(a, b), method="bounded", options={"xatol": xatol, "maxiter": maxfun}
-    )
-    return float(res.x), float(res.fun), int(res.nfev), penalised[0]
+    return fminbound_cost(cost, a, b, xatol, maxfun)
+
+
+def snap_cost(cost, de, f, lo, hi, snap):
+    """:func:`~msev_cli.nominal.kernels.snap_to_bound` for a Python ``cost(δE)``: a solution
+    within ``snap`` of a bound is replaced by the bound when that is no worse. Returns
+    ``(de, f, nfev)``."""
+    n = 0
+    for bound in (lo, hi):
+        if abs(de - bound) <= snap and de != bound:
+            fb = cost(bound)
+            n += 1
+            if fb <= f:
+                de, f = bound, fb
+    return de, f, n
+
+
+def bounded_search_cost(cost, guess, lo, hi, window, xatol, maxfun, snap_fn):
+    """Eq. (31) at one sample by the warm-started bounded method, for any ``cost(δE)``.
+
+    :func:`fminbound_cost` over ``[guess − window, guess + window] ∩ [lo, hi]``; if the minimiser
+    is within ``10 xatol`` of an edge of that window that is not a bound, again over ``[lo, hi]``
+    (the better of the two is kept); then ``snap_fn(de, f) -> (de, f, nfev)`` (the snap to a
+    bound). Returns ``(de, f, nfev, npen)`` as :func:`bounded_search` does.
+    """
+    a = max(lo, guess - window)
+    b = min(hi, guess + window)
+    de, f, n, npen = fminbound_cost(cost, a, b, xatol, maxfun)
+    edge = 10.0 * xatol
+    if (a > lo and de - a <= edge) or (b < hi and b - de <= edge):
+        de2, f2, n2, p2 = fminbound_cost(cost, lo, hi, xatol, maxfun)
+        n += n2
+        npen += p2
+        if f2 <= f:
+            de = de2
+            f = f2
+    de, f, n3 = snap_fn(de, f)
+    return de, f, n + n3, npen
 
 
 def bounded_search(
@@ -74,9 +135,8 @@ def bounded_search(
 ):
     """Eq. (31) at one sample by the warm-started bounded method.
 
-    :func:`fminbound` over ``[guess − window, guess + window] ∩ [lo, hi]``; if the minimiser is
-    within ``10 xatol`` of an edge of that window that is not a bound, again over ``[lo, hi]``
-    (the better of the two is kept); then :func:`~msev_cli.nominal.kernels.snap_to_bound`.
+    :func:`bounded_search_cost` on the compiled cost of the aircraft, with the compiled
+    :func:`~msev_cli.nominal.kernels.snap_to_bound`.
 
     Parameters
     ----------
@@ -103,44 +163,39 @@ def bounded_search(
         Evaluations whose prediction left the plant's domain.
     """
     args = (t0, x0, params, T, n_sub, horizon, table, mode)
-    a = max(lo, guess - window)
-    b = min(hi, guess + window)
-    de, f, n, npen = fminbound(a, b, xatol, maxfun, *args)
-    edge = 10.0 * xatol
-    if (a > lo and de - a <= edge) or (b < hi and b - de <= edge):
-        de2, f2, n2, p2 = fminbound(lo, hi, xatol, maxfun, *args)
-        n += n2
-        npen += p2
-        if f2 <= f:
-            de = de2
-            f = f2
-    de, f, n3 = snap_to_bound(de, f, lo, hi, snap, *args)
-    return de, f, n + n3, npen
+
+    def cost(de):
+        return deflection_cost(de, *args)
+
+    def snap_fn(de, f):
+        return snap_to_bound(de, f, lo, hi, snap, *args)
+
+    return bounded_search_cost(cost, guess, lo, hi, window, xatol, maxfun, snap_fn)
 
 
-def _nelder_mead(cfg, guess, t0, x0, params, T, n_sub, horizon, table, mode):
-    """Eq. (31) at one sample by Nelder–Mead (SciPy, with bounds), from ``guess``.
+def nelder_mead_cost(cfg, guess, cost, snap_fn):
+    """Eq. (31) at one sample by Nelder–Mead (SciPy, with bounds), from ``guess``, for any
+    ``cost(δE)``.
 
     The initial simplex is ``[guess, guess ± simplex_step]``; the search stops when the simplex is
-    within ``xatol`` in δE and ``fatol`` in cost. Returns ``(de, f, nfev, npen)`` as
-    :func:`bounded_search` does.
+    within ``xatol`` in δE and ``fatol`` in cost; then ``snap_fn(de, f)``. Returns ``(de, f, nfev,
+    npen)`` as :func:`bounded_search` does.
     """
     from scipy.optimize import minimize
 
-    args = (t0, x0, params, T, n_sub, horizon, table, mode)
     lo, hi = cfg["bounds"]
     count = [0, 0]
 
-    def cost(v):
+    def counted(v):
         count[0] += 1
-        f = deflection_cost(float(v[0]), *args)
+        f = cost(float(v[0]))
         count[1] += f >= PENALTY
         return f
 
     step = cfg["simplex_step"]
     other = guess + step if guess + step <= hi else guess - step
     res = minimize(
-        cost,
+        counted,
         x0=np.array([guess]),
         method="Nelder-Mead",
         bounds=[(lo, hi)],
@@ -153,8 +208,114 @@ def _nelder_mead(cfg, guess, t0, x0, params, T, n_sub, horizon, table, mode):
     )
     de = float(np.clip(res.x[0], lo, hi))
     f = float(res.fun)
-    de, f, n = snap_to_bound(de, f, lo, hi, cfg["snap"], *args)
+    de, f, n = snap_fn(de, f)
     return de, f, count[0] + n, count[1]
+
+
+def _nelder_mead(cfg, guess, t0, x0, params, T, n_sub, horizon, table, mode):
+    """Eq. (31) at one sample by Nelder–Mead: :func:`nelder_mead_cost` on the aircraft's
+    compiled cost. Returns ``(de, f, nfev, npen)`` as :func:`bounded_search` does."""
+    args = (t0, x0, params, T, n_sub, horizon, table, mode)
+    lo, hi = cfg["bounds"]
+
+    def cost(de):
+        return deflection_cost(de, *args)
+
+    def snap_fn(de, f):
+        return snap_to_bound(de, f, lo, hi, cfg["snap"], *args)
+
+    return nelder_mead_cost(cfg, guess, cost, snap_fn)
+
+
+def secant_search_cost(deflection, guess, slope, lo, hi, xatol, maxfun, snap_fn):
+    """The bounded secant iteration of :func:`~msev_cli.nominal.kernels.secant_search`, for a
+    Python ``deflection(δE)`` (NaN outside the domain) instead of the compiled one.
+
+    The same steps and stopping rules, operation for operation (``tests/test_jsbsim.py`` checks
+    that both give the same bits on the aircraft); the compiled kernel stays the aircraft's, for
+    speed. ``snap_fn(de, f) -> (de, f, nfev)`` snaps the solution to a bound. Returns ``(de, f,
+    nfev, slope, converged)`` as the kernel does.
+    """
+    a = guess
+    ea = deflection(a)
+    n = 1
+    ok = np.isfinite(ea)
+    s = slope
+    if ok and not (np.isfinite(s) and s != 0.0):
+        h = 1e-3 if a + 1e-3 <= hi else -1e-3
+        eh = deflection(a + h)
+        n += 1
+        s = (eh - ea) / h
+        ok = np.isfinite(s) and s != 0.0
+    best, ebest = a, ea
+    converged = False
+    while ok and n < maxfun:
+        b = a - ea / s
+        b = min(max(b, lo), hi)
+        if b == a:  # clipped onto the bound it starts from: the root lies beyond it
+            converged = True
+            break
+        eb = deflection(b)
+        n += 1
+        if not np.isfinite(eb):
+            ok = False
+            break
+        if abs(eb) <= abs(ebest):
+            best, ebest = b, eb
+        if abs(b - a) <= xatol:
+            converged = True
+            break
+        s_new = (eb - ea) / (b - a)
+        if not np.isfinite(s_new) or s_new == 0.0 or s_new * s < 0.0:
+            ok = False
+            break
+        s = s_new
+        a, ea = b, eb
+    if not converged:
+        return best, ebest * ebest, n, np.nan, False
+    de, f, n3 = snap_fn(best, ebest * ebest)
+    return de, f, n + n3, s, True
+
+
+def cost_search(cfg, deflection):
+    """The search of one sample of eq. (31) for ``cfg["method"]`` on a Python
+    ``deflection(δE)`` (m; NaN when the prediction leaves the plant's domain): for a plant
+    without the compiled prediction (JSBSim's).
+
+    Returns ``search(guess, slope) -> (de, nfev, npen, slope)`` as the functions of
+    :func:`_sample_search` do (without their ``t, x``: the deflection closes over the state).
+    ``secant`` falls back to ``bounded`` where it gives up.
+    """
+    lo, hi = cfg["bounds"]
+    xatol, maxiter, snap = cfg["xatol"], cfg["maxiter"], cfg["snap"]
+
+    def cost(de):
+        e = deflection(de)
+        return PENALTY if not np.isfinite(e) else e * e
+
+    def snap_fn(de, f):
+        return snap_cost(cost, de, f, lo, hi, snap)
+
+    def bounded(guess, slope):
+        de, _, n, npen = bounded_search_cost(
+            cost, guess, lo, hi, cfg["window"], xatol, maxiter, snap_fn
+        )
+        return de, n, npen, slope
+
+    def secant(guess, slope):
+        de, _, n, slope, converged = secant_search_cost(
+            deflection, guess, slope, lo, hi, xatol, maxiter, snap_fn
+        )
+        if converged:
+            return de, n, 0, slope
+        de, n2, npen, _ = bounded(guess, slope)
+        return de, n + n2, npen, slope
+
+    def nelder_mead(guess, slope):
+        de, _, n, npen = nelder_mead_cost(cfg, guess, cost, snap_fn)
+        return de, n, npen, slope
+
+    return {"bounded": bounded, "secant": secant, "nelder-mead": nelder_mead}[cfg["method"]]
 
 
 def _sample_search(cfg, params, T, n_pred, horizon, table, mode):

@@ -23,7 +23,15 @@ from ..cache import atomic_savez, code_fingerprint, content_key, load_npz
 from .result import NominalResult, check_feasibility
 from .search import plant_substeps, run_search
 
-__all__ = ["CACHE_FORMAT", "OPTIMISER_KEYS", "cache_key", "cache_path", "load_or_compute_nominal"]
+__all__ = [
+    "CACHE_FORMAT",
+    "OPTIMISER_KEYS",
+    "cache_key",
+    "cache_path",
+    "load_or_compute",
+    "load_or_compute_nominal",
+    "plain",
+]
 
 #: Version of the cache file layout and of the algorithm; bump it to invalidate every cached nominal.
 CACHE_FORMAT = 1
@@ -52,18 +60,18 @@ def _plant_identity(aircraft, T):
     }
     config = getattr(aircraft, "config", None)
     if config is not None:
-        ident["config"] = _plain(config)
+        ident["config"] = plain(config)
     return ident
 
 
-def _plain(obj):
+def plain(obj):
     """A JSON-able copy: mappings with string keys, lists, floats/ints/str/bool/None."""
     if isinstance(obj, Mapping):
-        return {str(k): _plain(v) for k, v in obj.items()}
+        return {str(k): plain(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_plain(v) for v in obj]
+        return [plain(v) for v in obj]
     if isinstance(obj, np.ndarray):
-        return _plain(obj.tolist())
+        return plain(obj.tolist())
     if isinstance(obj, (bool, np.bool_)):
         return bool(obj)
     if isinstance(obj, (int, np.integer)):
@@ -106,11 +114,11 @@ def cache_key(aircraft, trajectory, T, samples, horizon, nominal):
         "format": CACHE_FORMAT,
         "plant": _plant_identity(aircraft, T),
         "code": code_fingerprint(),
-        "trajectory": _plain(trajectory.config),
+        "trajectory": plain(trajectory.config),
         "T": repr(T),
         "horizon": horizon,
         "samples": samples,
-        "optimiser": _plain({k: nominal[k] for k in OPTIMISER_KEYS}),
+        "optimiser": plain({k: nominal[k] for k in OPTIMISER_KEYS}),
     }
     return content_key(payload)
 
@@ -201,14 +209,25 @@ def load_or_compute_nominal(
         The result and whether it came from the cache (``cache_hit``).
     """
     rule = nominal["infeasible_run"], nominal["on_infeasible"]
+
+    def compute():
+        return run_search(aircraft, trajectory, T, samples, horizon, nominal, progress)
+
     if cache_dir is None:
-        result = run_search(aircraft, trajectory, T, samples, horizon, nominal, progress)
-        return check_feasibility(result, *rule), False
+        return check_feasibility(compute(), *rule), False
     key = cache_key(aircraft, trajectory, T, samples, horizon, nominal)
+    result, hit = load_or_compute(key, compute, cache_dir)
+    return check_feasibility(result, *rule), hit
+
+
+def load_or_compute(key, compute, cache_dir):
+    """The nominal solution stored under ``key`` in ``cache_dir``, or ``compute()`` stored there
+    (atomically); ``(result, cache_hit)``. The infeasibility rule is the caller's to apply. A
+    plant kind with its own prediction (JSBSim's) keys its own solutions and shares this store."""
     path = cache_path(cache_dir, key)
     result = load_result(path, key) if path.exists() else None
     hit = result is not None
     if not hit:
-        result = run_search(aircraft, trajectory, T, samples, horizon, nominal, progress)
+        result = compute()
         save_result(path, result, key)
-    return check_feasibility(result, *rule), hit
+    return result, hit

@@ -43,7 +43,7 @@ __all__ = [
 #: Plant kind (``plant.kind``) -> the module of this package that validates its configuration
 #: and builds its loop plant (the protocol of :mod:`msev_cli.plant.loop`). Each is light to
 #: import: validating a configuration loads neither numba nor SciPy.
-KINDS = {"aircraft": "aircraft_loop", "armax": "armax"}
+KINDS = {"aircraft": "aircraft_loop", "armax": "armax", "jsbsim": "jsbsim_loop"}
 
 # The plant classes are imported when first asked for, so that validating a configuration
 # (``validate``, run before every job of a sweep) loads neither the aircraft model, numba nor

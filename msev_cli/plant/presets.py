@@ -55,7 +55,9 @@ def load_config(name="aerosonde", key="plant", **overrides):
     text = path.read_text(encoding="utf-8")
     base = OmegaConf.create(text)
     if "@package _global_" in text.split("\n", 1)[0]:
-        base = base["plant"]
+        # merged at the top, so that the plant's interpolations (${plant.aircraft}) resolve
+        merged = OmegaConf.merge(base, OmegaConf.create({"plant": _nest(overrides)}))
+        return OmegaConf.to_container(merged["plant"], resolve=True)
     merged = OmegaConf.merge(base, OmegaConf.create(_nest(overrides)))
     return OmegaConf.to_container(merged, resolve=True)
 

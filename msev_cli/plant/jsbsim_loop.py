@@ -1,0 +1,311 @@
+"""A JSBSim aircraft as a plant kind (``kind: jsbsim``): the true aircraft in the loop of Fig. 1.
+
+The *model* (the ``plant`` section: a JSBSim aircraft and its preset, ``conf/plant/jsbsim.yaml``)
+gives the nominal control of eq. (31) (:mod:`~msev_cli.plant.jsbsim_nominal`), the prior ARMAX
+model and the linearised time constants (:mod:`~msev_cli.plant.jsbsim_prior`). The *truth* that
+the loop flies is the same aircraft with the ``mismatch``: a point mass of (mass_scale − 1) × its
+mass, an altitude offset at the start and JSBSim's own fuel burn (the model's fuel is frozen);
+or the aircraft that ``truth`` gives (a mapping of plant keys merged over the model's, for
+example ``truth={aircraft: c172p}``). ``disturbance`` adds msev's turbulence, written into
+JSBSim's ``atmosphere/gust-*`` properties, the same gusts in every case.
+
+The log has the aircraft's groups (``/nominal``, ``/linearization/time_constant``,
+``/prior/theta``, ``/disturbance/gust``), so the report's figures 3–17 are drawn as for the
+Aerosonde; the input is the elevator command ``fcs/elevator-cmd-norm`` (units "1").
+
+Validation (:func:`validate`) loads neither jsbsim, numba nor SciPy; :func:`build` does the work.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Mapping
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..validators import as_float, as_int, as_mapping
+from . import state as st
+from .jsbsim_config import resolve_preset, validate_mismatch
+from .jsbsim_config import validate_plant as _validate_section
+from .loop import LoopPlant
+from .presets import truth_section
+
+__all__ = ["JSBSimLoopPlant", "SECTIONS", "build", "default_samples", "from_config",
+           "trajectory_section", "validate", "validate_plant"]  # fmt: skip
+
+#: Sections the kind reads besides ``plant`` and ``truth``.
+SECTIONS = ("trajectory", "nominal", "disturbance", "mismatch", "prior")
+
+
+def validate_plant(section, *, T=None, T_key="T", key="plant"):
+    """Check a ``kind: jsbsim`` section (:func:`msev_cli.plant.jsbsim_config.validate_plant`)."""
+    return _validate_section(section, T=T, T_key=T_key, key=key)
+
+
+def trajectory_section(cfg):
+    """The ``trajectory`` section of a JSBSim run: the preset's, with every non-null key that the
+    configuration gives (``trajectory.samples=400``) in its place."""
+    _, preset = resolve_preset(as_mapping("plant", cfg.get("plant")))
+    base = copy.deepcopy(dict(preset.get("trajectory") or {}))
+    given = cfg.get("trajectory")
+    if isinstance(given, Mapping):
+        base.update({k: v for k, v in given.items() if v is not None})
+    return base
+
+
+def _truth(cfg, plant, T):
+    """The validated truth section, or None for the model with the mismatch."""
+    truth = cfg.get("truth")
+    if truth is None:
+        return None
+    if isinstance(truth, Mapping):
+        merged = {**as_mapping("plant", cfg["plant"]), **dict(truth)}
+        merged.setdefault("kind", "jsbsim")
+        section = truth_section(merged, plant)
+    else:
+        section = truth_section(truth, plant)
+    return _validate_section(section, T=T, key="truth")
+
+
+def validate(cfg: Mapping) -> dict:
+    """The kind's sections of a composed configuration whose ``T`` is checked, each checked and
+    normalised: ``plant``, ``truth``, ``trajectory`` (the preset's), ``nominal`` (bounds: the
+    plant's elevator bounds unless given), ``disturbance``, ``mismatch`` and ``prior``."""
+    from .. import disturbances
+    from ..nominal.settings import validate as validate_nominal
+    from ..trajectory.settings import validate as validate_trajectory
+
+    T = cfg["T"]
+    out = {"plant": validate_plant(cfg["plant"], T=T)}
+    out["truth"] = _truth(cfg, out["plant"], T)
+    out["trajectory"] = validate_trajectory(trajectory_section(cfg))
+    nominal = as_mapping("nominal", cfg.get("nominal"))
+    if nominal.get("bounds") is None:
+        nominal["bounds"] = list(out["plant"]["elevator_bounds"])
+    out["nominal"] = validate_nominal(nominal)
+    out["disturbance"] = disturbances.validate(as_mapping("disturbance", cfg.get("disturbance")))
+    out["mismatch"] = validate_mismatch(cfg.get("mismatch"))
+    prior = as_mapping("prior", cfg.get("prior"))
+    prior["samples"] = as_int("prior.samples", prior.get("samples"), minimum=10)
+    prior["dither_std"] = as_float(
+        "prior.dither_std", prior.get("dither_std"), low=0.0, low_open=True
+    )
+    if "p0" in prior:
+        prior["p0"] = as_float("prior.p0", prior["p0"], low=0.0, low_open=True)
+    out["prior"] = prior
+    return out
+
+
+def default_samples(cfg: Mapping):
+    """The trajectory's default length: the preset's ``trajectory.samples`` unless given."""
+    try:
+        return trajectory_section(cfg).get("samples")
+    except ConfigError:
+        return None  # the plant section is refused with its own message by validate
+
+
+def from_config(section, *, T=0.5):
+    """A :class:`~msev_cli.plant.jsbsim_fdm.Flight` of a validated section, loaded, untrimmed."""
+    from .jsbsim_fdm import Flight
+
+    return Flight(section, T)
+
+
+def prepare(config, progress=False):
+    """Trajectory, nominal control, prior model and linearisation of the model aircraft, and the
+    model's trim (which the truth starts from). Returns a dict of them."""
+    from ..errors import SimulationFailure
+    from ..trajectory import Trajectory
+    from .jsbsim_nominal import load_or_compute_nominal, model_flight
+    from .jsbsim_prior import load_or_compute
+
+    T, K, N = config["T"], config["samples"], config["horizon"]
+    section, cache_dir = config["plant"], config.get("cache_dir")
+    traj = Trajectory.from_config(config["trajectory"])
+    model = model_flight(section, traj, T)  # its trim: the truth's start (and a check of it)
+    nominal, hit, key = load_or_compute_nominal(
+        section, traj, T, K, N, config["nominal"], cache_dir, progress=progress
+    )
+    if nominal.status == "failed":
+        raise SimulationFailure(nominal.failure_step or 0, f"nominal control: {nominal.failure}")
+    theta, tau, points, prior_hit = load_or_compute(
+        section, traj, T, nominal, key, config["model"]["order"], dict(config["prior"]), cache_dir
+    )
+    return {"trajectory": traj, "nominal": nominal, "nominal_hit": hit, "theta_prior": theta,
+            "time_constant": tau, "points": points, "prior_hit": prior_hit,
+            "trim": model.trim_inputs, "mass": model.mass}  # fmt: skip
+
+
+def build(config, progress=False):
+    """The :class:`JSBSimLoopPlant` of a validated configuration, with its log groups."""
+    from importlib.metadata import version
+
+    from ..disturbances import make_turbulence
+
+    ref = prepare(config, progress)
+    disturbance = config["disturbance"]
+    turbulence = None
+    if disturbance.get("kind", "none") != "none":
+
+        def turbulence(rng):
+            return make_turbulence(disturbance, config["T"], rng)
+
+    truth = config.get("truth")
+    plant = JSBSimLoopPlant(
+        config["plant"] if truth is None else truth, ref, config["T"], config["mismatch"],
+        own_mismatch=truth is None, turbulence_factory=turbulence,
+    )  # fmt: skip
+    nominal = ref["nominal"]
+    plant.groups = {
+        "nominal/x": (nominal.x, "SI (state order of eq. 29)"),
+        "nominal/u": (nominal.u, "1"),
+        "nominal/z_desired": (nominal.z_desired, "m"),
+        "nominal/deflection": (nominal.deflection, "m"),
+        "nominal/evaluations": nominal.evaluations,
+        "nominal/domain_limited": np.asarray(nominal.domain_limited, dtype=np.float64),
+        "linearization/time_constant": (ref["time_constant"], "s"),
+        "linearization/points": ref["points"],
+        "prior/theta": (ref["theta_prior"], "1"),
+    }
+    trim = {f"trim_{k}": float(v) for k, v in ref["trim"].items() if not isinstance(v, dict)}
+    plant.attrs = {
+        "nominal": {**nominal.attrs(), "cache_hit": bool(ref["nominal_hit"])},
+        "prior": {"cache_hit": bool(ref["prior_hit"]), **config["prior"]},
+        "linearization": {
+            "stride": int(config["plant"]["linearization"]["stride"]),
+            "method": "jsbsim.FGLinearization",
+        },  # fmt: skip
+        "jsbsim": {
+            "aircraft": config["plant"]["aircraft"],
+            "preset": config["plant"]["preset"],
+            "version": version("jsbsim"),
+            "model_mass_kg": float(ref["mass"]),
+            "truth_point_mass_kg": float(plant.point_mass),
+            **trim,
+        },  # fmt: skip
+    }
+    return plant
+
+
+class JSBSimLoopPlant(LoopPlant):
+    """The true JSBSim aircraft in the loop of Fig. 1, tracking the nominal trajectory.
+
+    The output is y(k) = Z(k) − Z_ref(k), Z_ref the nominal trajectory ``nominal.x[:, Z]`` that
+    the nominal control produces on the model; the input deviation is the elevator command's:
+    δE(k) = δE_nom(k) + Δu(k), clipped to ``plant.elevator_bounds``; msev's inner loops hold the
+    wings level and the airspeed. Each case flies a fresh truth, started from the model's trim.
+    """
+
+    kind = "jsbsim"
+    output_units = "m"
+    input_units = "1"
+    units = {
+        "x": "SI (state order of eq. 29)",
+        "u": "1",
+        "throttle": "1",
+        "mass": "kg",
+        "saturated": "1",
+        "z_ref": "output",
+        "z_meas": "output",
+    }
+
+    def __init__(self, section, ref, T, mismatch, *, own_mismatch=True, turbulence_factory=None):
+        super().__init__()
+        self.section, self.ref, self.T, self.mismatch = section, ref, float(T), mismatch
+        self.nominal = ref["nominal"]
+        self.theta_prior = ref["theta_prior"]
+        self.turbulence_factory = turbulence_factory
+        self.point_mass = (mismatch["mass_scale"] - 1.0) * ref["mass"] if own_mismatch else 0.0
+        self.bounds = tuple(section["elevator_bounds"])
+        self._first_gust = None
+
+    def prior(self, order, adapts):
+        return self.theta_prior
+
+    def _truth(self):
+        from .jsbsim_fdm import Flight
+
+        flight = Flight(self.section, self.T)
+        flight.x_origin = self.ref["trajectory"].x0
+        if self.point_mass:
+            flight.set_point_mass(self.point_mass, self.mismatch["point_mass_offset"])
+        flight.start_like(self.ref["trim"], self.mismatch["altitude_offset"])
+        flight.freeze_fuel(not self.mismatch["fuel_burn"])
+        return flight
+
+    def start(self, samples, streams):
+        K = samples
+        self.flight = self._truth()
+        self._x = np.full((K + 1, st.N_STATES), np.nan)
+        self._x[0] = self.flight.state()
+        self._u = np.full((K, st.N_INPUTS), np.nan)
+        self._throttle = np.full(K, np.nan)
+        self._mass = np.full(K + 1, np.nan)
+        self._mass[0] = self.flight.mass
+        self._gust = np.zeros((K, 3))
+        self._saturated = np.zeros(K, dtype=bool)
+        self._z_ref = self.nominal.x[: K + 1, st.Z]
+        self._turb = None
+        if self.turbulence_factory is not None:
+            self._turb = self.turbulence_factory(streams("turbulence"))
+
+    def output(self, k):
+        return float(self._x[k, st.Z] - self._z_ref[k])
+
+    def apply(self, k, du):
+        from ..errors import SimulationFailure
+        from .jsbsim_fdm import DOMAIN_REASONS
+
+        flight = self.flight
+        lo, hi = self.bounds
+        de_nom = float(self.nominal.u[k, st.DE])
+        de = de_nom + du
+        self._saturated[k] = de <= lo or de >= hi
+        de = min(max(de, lo), hi)
+        if self._turb is not None:
+            self._gust[k] = self._turb.step(flight.airspeed(), float(-self._x[k, st.Z]))
+            flight.set_gust(self._gust[k])
+        if self.point_mass and self.mismatch["mass_rate"]:
+            flight.set_point_mass_weight(self.point_mass + self.mismatch["mass_rate"] * k * self.T)
+        flight.set_elevator(de)
+        code = flight.advance(1)
+        u, throttle = flight.inputs()
+        self._u[k], self._throttle[k] = u, throttle
+        if code:
+            raise SimulationFailure(
+                k, f"the true {self.section['aircraft']}: {DOMAIN_REASONS[code]}"
+            )
+        self._x[k + 1] = flight.state()
+        self._mass[k + 1] = flight.mass
+        return de - de_nom
+
+    def arrays(self):
+        K = len(self._u)
+        if self._first_gust is None:
+            self._first_gust = self._gust
+        return {
+            "x": self._x,
+            "u": self._u,
+            "throttle": self._throttle,
+            "mass": self._mass,
+            "saturated": self._saturated.astype(np.float64),
+            "z_ref": self._z_ref[:K],
+        }
+
+    def finish_case(self, arrays, metrics):
+        """``z_meas`` = y + Z_ref, and the agreement of the case's ARMAX time constant with the
+        linearised model's (Fig. 14), for a model-based case."""
+        from ..metrics import time_constant_agreement
+
+        arrays["z_meas"] = arrays["y"] + arrays["z_ref"]
+        if "time_constant" in arrays:
+            tau_lin = self.groups["linearization/time_constant"][0][: len(arrays["y"])]
+            metrics["time_constant_agreement"] = time_constant_agreement(
+                arrays["time_constant"], tau_lin
+            )
+
+    def finish_run(self, cases):
+        """The gusts of the first case, ``/disturbance/gust``, when there is turbulence."""
+        if self.turbulence_factory is not None and self._first_gust is not None:
+            self.groups["disturbance/gust"] = (self._first_gust, "m/s")

@@ -1,0 +1,172 @@
+"""The nominal control of eq. (31) on a JSBSim aircraft, its prediction by forked copies.
+
+At each sample k the model aircraft (trimmed by JSBSim, fuel frozen by default) is at the
+nominal state x(kT). A candidate elevator command δE, held over the N samples k … k+N−1, is
+flown in a forked copy of the process (:meth:`~msev_cli.plant.jsbsim_fdm.Flight.predict`), which
+sends back X and Z at (k+N)T: the deflection is Z − Z_nom. The search over δE is
+:func:`msev_cli.nominal.search.cost_search` (the same methods, tolerances and infeasibility rule
+as on msev's own aircraft; ``secant`` by default here, since every evaluation is a flight of N
+samples). The chosen δE is then flown for one sample by the model itself, and the search goes on
+from there.
+
+The prediction is exact: a forked copy carries the whole of JSBSim's state (engine, actuators,
+filters, integrator history), and flies the same bits as the model would
+(``tests/test_jsbsim.py`` checks the predicted X and Z against an uninterrupted flight).
+
+Results are cached as on the aircraft (:func:`msev_cli.nominal.store.load_or_compute`) under a
+key of everything they depend on (:func:`cache_key`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import numpy as np
+
+from ..nominal.result import NominalResult, check_feasibility
+from ..nominal.search import _progress_bar, cost_search
+from ..nominal.store import CACHE_FORMAT, OPTIMISER_KEYS, load_or_compute, plain
+from . import state as st
+from .jsbsim_fdm import DOMAIN_REASONS, Flight
+
+__all__ = ["cache_key", "load_or_compute_nominal", "model_flight", "run_search"]
+
+
+def model_flight(section, trajectory, T):
+    """The model aircraft of ``section`` trimmed at the trajectory's airspeed and initial
+    altitude, at its first waypoint, with its fuel frozen if ``fuel_freeze``."""
+    flight = Flight(section, T)
+    flight.x_origin = trajectory.x0
+    flight.trim(trajectory.airspeed, trajectory.altitude0)
+    flight.freeze_fuel(section["fuel_freeze"])
+    return flight
+
+
+def run_search(section, trajectory, T, samples, horizon, cfg, progress=False):
+    """Eq. (31) over K samples on the JSBSim model of ``section`` (validated arguments, trusted).
+
+    Returns
+    -------
+    NominalResult
+        As :func:`msev_cli.nominal.search.run_search` returns it; ``u`` holds the commands
+        ``[δA, δE, δR]`` (``fcs/*-cmd-norm``), δA = δR = 0 (msev's lateral loop adds its own).
+    """
+    from ..trajectory.path import z_nom_eval
+
+    K, N = samples, horizon
+    flight = model_flight(section, trajectory, T)
+    table, mode = trajectory.table(), trajectory.mode
+    lo, hi = cfg["bounds"]
+    xs = np.full((K + 1, st.N_STATES), np.nan)
+    us = np.zeros((K, st.N_INPUTS))
+    evals = np.zeros(K, dtype=np.int64)
+    limited = np.zeros(K, dtype=np.bool_)
+    xs[0] = flight.state()
+    guess = min(max(flight.trim_inputs["elevator"], lo), hi)
+    slope = np.nan
+    step = [0]
+
+    def deflection(de):
+        x, z = flight.predict(de, N)
+        return z - z_nom_eval(table, mode, x, (step[0] + N) * T)
+
+    search = cost_search(cfg, deflection)
+    code0 = flight.domain_error()
+    fail_k, code = (0, code0) if code0 else (-1, 0)
+    with _progress_bar(K, progress, f"nominal N={N} ({section['aircraft']})") as bar:
+        for k in range(K if fail_k < 0 else 0):
+            step[0] = k
+            de, evals[k], npen, slope = search(guess, slope)
+            limited[k] = npen > 0
+            us[k, st.DE] = de
+            flight.set_elevator(de)
+            code = flight.advance(1)
+            if code:
+                fail_k = k
+                break
+            xs[k + 1] = flight.state()
+            guess = de
+            bar.update()
+    status, failure, failure_step, msgs = "ok", None, None, []
+    if fail_k >= 0:
+        reason = DOMAIN_REASONS.get(int(code), f"domain error code {int(code)}")
+        status, failure_step = "failed", int(fail_k)
+        if code0:
+            failure = f"the trimmed {section['aircraft']} is outside plant.domain: {reason}"
+            xs[1:] = np.nan
+            us[:] = np.nan
+        else:
+            failure = (
+                f"the nominal {section['aircraft']} left plant.domain during sample k = {fail_k} "
+                f"(t = {fail_k * T:.1f}–{(fail_k + 1) * T:.1f} s) with δE = "
+                f"{us[fail_k, st.DE]:+.4f}: {reason}"
+            )
+            us[fail_k + 1 :, :] = np.nan
+        msgs.append(failure)
+    z_des = trajectory.z_nom_state(xs, np.arange(K + 1) * T)
+    z_des = np.where(np.isfinite(xs[:, st.Z]), z_des, np.nan)
+    return NominalResult(
+        x=xs, u=us, z_desired=z_des, deflection=xs[:, st.Z] - z_des, evaluations=evals,
+        domain_limited=limited, horizon=N, method=cfg["method"], bounds=(lo, hi), T=T,
+        status=status, warnings=msgs, failure=failure, failure_step=failure_step,
+    )  # fmt: skip
+
+
+def _aircraft_files_hash(section):
+    """SHA-256 of the aircraft's directory (every file, by name and content)."""
+    from .jsbsim_config import aircraft_file
+
+    folder = aircraft_file(section["aircraft"], section["aircraft_dir"]).parent
+    h = hashlib.sha256()
+    for path in sorted(p for p in folder.rglob("*") if p.is_file()):
+        h.update(path.relative_to(folder).as_posix().encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def plant_identity(section):
+    """What of a JSBSim plant a cached result depends on: the validated section, the aircraft's
+    files, the jsbsim version and the code of msev's JSBSim modules."""
+    from importlib.metadata import version
+
+    from ..cache import code_fingerprint
+
+    here = Path(__file__).resolve().parent
+    code = code_fingerprint(sorted(here.glob("jsbsim_*.py")))
+    return {"section": plain(section), "files": _aircraft_files_hash(section),
+            "jsbsim": version("jsbsim"), "code": code}  # fmt: skip
+
+
+def cache_key(section, trajectory, T, samples, horizon, nominal):
+    """SHA-256 key of the nominal solution on a JSBSim aircraft: :data:`CACHE_FORMAT`, the plant
+    (:func:`plant_identity`), the trajectory, T, N, K and the optimiser settings."""
+    from ..cache import content_key
+
+    payload = {
+        "format": CACHE_FORMAT,
+        "kind": "jsbsim",
+        "plant": plant_identity(section),
+        "trajectory": plain(trajectory.config),
+        "T": repr(T),
+        "horizon": horizon,
+        "samples": samples,
+        "optimiser": plain({k: nominal[k] for k in OPTIMISER_KEYS}),
+    }
+    return content_key(payload)
+
+
+def load_or_compute_nominal(section, trajectory, T, samples, horizon, nominal, cache_dir,
+                            progress=False):  # fmt: skip
+    """The nominal solution from the cache under ``cache_dir`` or computed and stored there, the
+    infeasibility rule applied; ``(result, cache_hit, key)``."""
+    key = cache_key(section, trajectory, T, samples, horizon, nominal)
+
+    def compute():
+        return run_search(section, trajectory, T, samples, horizon, nominal, progress)
+
+    if cache_dir is None:
+        result, hit = compute(), False
+    else:
+        result, hit = load_or_compute(key, compute, cache_dir)
+    return check_feasibility(result, nominal["infeasible_run"], nominal["on_infeasible"]), hit, key
