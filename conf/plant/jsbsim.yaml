@@ -44,7 +44,7 @@ plant:
       actuator_hysteresis: false
       elevator_bounds: [-1.0, 1.0]   # the FCS clips elevator-cmd-norm + pitch trim to [-1, 1]
       thrust: {rule: autothrottle, gain: 0.065, throttle_min: 0.0, throttle_max: 1.0}
-      lateral: {enabled: true, k_phi: 1.0, k_p: 0.2, k_y: 0.004, k_ydot: 0.03, k_r: 0.3, phi_cmd_max: 0.35}
+      lateral: {enabled: true, k_phi: 1.0, k_p: 0.2, k_y: 0.01, k_ydot: 0.08, k_r: 0.3, phi_cmd_max: 0.35}
       domain: {min_airspeed: 28.0, max_theta_deg: 30.0, max_alpha_deg: 15.0}
       linearization: {stride: 60}
       trajectory:

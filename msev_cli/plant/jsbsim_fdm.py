@@ -65,6 +65,13 @@ DOMAIN_REASONS = {
 }
 
 
+#: Seconds a linearisation may take (1–4 s measured on 2 busy cores). At some states of a climb
+#: JSBSim 1.3.3's FGLinearization never returns: FGStateSpace::numericalJacobian wraps an
+#: angle difference with ``while (diff > pi) diff -= 2 pi``, which does not end for a huge one.
+#: Such a point is given up (its time constant is NaN).
+LINEARIZE_TIMEOUT = 20.0
+
+
 class TrimError(MsevError):
     """JSBSim's trim failed: the message names the aircraft and the flight condition."""
 
@@ -180,15 +187,24 @@ def quiet():
             os.close(saved)
 
 
-def _read_all(fd):
+def _read_all(fd, deadline=None):
+    """Everything until the end of ``fd``; None when ``deadline`` (``time.monotonic``) passed."""
+    import select
+    import time
+
     chunks = []
-    while True:
-        chunk = os.read(fd, 65536)
-        if not chunk:
-            break
-        chunks.append(chunk)
-    os.close(fd)
-    return b"".join(chunks)
+    try:
+        while True:
+            if deadline is not None:
+                left = deadline - time.monotonic()
+                if left <= 0 or not select.select([fd], [], [], left)[0]:
+                    return None
+            chunk = os.read(fd, 65536)
+            if not chunk:
+                return b"".join(chunks)
+            chunks.append(chunk)
+    finally:
+        os.close(fd)
 
 
 def fork_start(work):
@@ -211,10 +227,17 @@ def fork_start(work):
     return pid, r
 
 
-def fork_finish(handle):
-    """The bytes the child of :func:`fork_start` sent (empty if it failed)."""
+def fork_finish(handle, timeout=None):
+    """The bytes the child of :func:`fork_start` sent (empty if it failed, or if it had not
+    finished within ``timeout`` seconds: it is then killed)."""
+    import signal
+    import time
+
     pid, fd = handle
-    data = _read_all(fd)
+    data = _read_all(fd, None if timeout is None else time.monotonic() + timeout)
+    if data is None:
+        os.kill(pid, signal.SIGKILL)
+        data = b""
     os.waitpid(pid, 0)
     return data
 
@@ -303,25 +326,19 @@ class Flight:
         self.engage()
         return self.trim_inputs
 
-    def start_like(self, trim_inputs, altitude_offset=0.0):
-        """Start from another flight's trimmed state and commands (the truth starts where the
-        model was trimmed, ``altitude_offset`` m higher) without trimming again."""
+    def use_commands(self, trim_inputs):
+        """Fly another flight's trimmed commands (the truth flies the model's): its elevator,
+        pitch trim and throttle, and its inner loops' references."""
         fdm = self.fdm
-        s = trim_inputs["state"]
-        fdm["ic/lat-geod-deg"] = 0.0
-        fdm["ic/long-gc-deg"] = 0.0
-        fdm["ic/h-sl-ft"] = s["position/h-sl-ft"] + altitude_offset / FT
-        for ic, prop in _IC_FROM.items():
-            if prop != "position/h-sl-ft":
-                fdm[ic] = s[prop]
         for name, prop in _TRIM_INPUTS.items():
-            if name != "throttle":
+            if name not in ("throttle", "aileron", "rudder"):
                 fdm[prop] = trim_inputs[name]
         for i in range(max(self.engines, 1)):
-            fdm[f"fcs/throttle-cmd-norm[{i}]"] = trim_inputs["throttle"]
-        fdm["propulsion/set-running"] = -1
-        fdm.run_ic()
-        self.trim_inputs = trim_inputs
+            fdm[f"fcs/throttle-cmd-norm[{i}]" if i else "fcs/throttle-cmd-norm"] = trim_inputs[
+                "throttle"
+            ]
+        own = self.trim_inputs
+        self.trim_inputs = {**trim_inputs, "state": own["state"]}
         self.engage()
 
     def engage(self):
@@ -469,9 +486,10 @@ class Flight:
         return fork_start(work)
 
     @staticmethod
-    def linearize_finish(handle):
-        """``(A, B, x_names, u_names)`` of the linearisation, or None if it failed."""
-        data = fork_finish(handle)
+    def linearize_finish(handle, timeout=LINEARIZE_TIMEOUT):
+        """``(A, B, x_names, u_names)`` of the linearisation, or None if it failed or took more
+        than ``timeout`` seconds (see :data:`LINEARIZE_TIMEOUT`)."""
+        data = fork_finish(handle, timeout)
         return pickle.loads(data) if data else None
 
 

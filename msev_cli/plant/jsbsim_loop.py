@@ -224,13 +224,18 @@ class JSBSimLoopPlant(LoopPlant):
         return self.theta_prior
 
     def _truth(self):
+        """A fresh truth: trimmed by JSBSim at its own mass (the point mass on), altitude0 +
+        altitude_offset, then flying the model's trimmed commands, so that it starts near its
+        equilibrium (engine, actuators) and deviates through the mismatch only."""
         from .jsbsim_fdm import Flight
 
         flight = Flight(self.section, self.T)
         flight.x_origin = self.ref["trajectory"].x0
         if self.point_mass:
             flight.set_point_mass(self.point_mass, self.mismatch["point_mass_offset"])
-        flight.start_like(self.ref["trim"], self.mismatch["altitude_offset"])
+        traj = self.ref["trajectory"]
+        flight.trim(traj.airspeed, traj.altitude0 + self.mismatch["altitude_offset"])
+        flight.use_commands(self.ref["trim"])
         flight.freeze_fuel(not self.mismatch["fuel_burn"])
         return flight
 
