@@ -24,6 +24,8 @@ def group_options():
 @pytest.mark.parametrize(("group", "option"), list(group_options()))
 def test_every_config_file_composes_and_validates(group, option):
     overrides = [f"{group}={option}"]
+    if (group, option) == ("controller", "jsbsim"):  # it reads its weights from the plant's presets
+        overrides.append("plant=jsbsim")
     if group == "experiment":
         overrides = [f"+experiment={option}"]
     cfg = compose_config(overrides)

@@ -92,9 +92,10 @@ def resolve_preset(section, key="plant"):
         raise ConfigError(f"{key}.presets", presets, "must be a mapping of preset name -> values")
     aircraft = section.get("aircraft")
     name = section.get("preset") or aircraft
+    name = str(name) if isinstance(name, int) and not isinstance(name, bool) else name
     if name not in presets:
         shipped = ", ".join(map(str, presets))
-        which = "preset" if section.get("preset") else "aircraft"
+        which = "preset" if str(section.get("preset") or aircraft) != str(aircraft) else "aircraft"
         rule = (
             f"no such preset; the shipped presets are {shipped} (for an aircraft of your own, "
             f"give {key}.aircraft_dir and {key}.preset=<one of them>, or add its own preset)"
@@ -136,6 +137,8 @@ def validate_plant(section, *, T=None, T_key="T", key="plant"):
     """
     section = as_mapping(key, section)
     aircraft = section.get("aircraft")
+    if isinstance(aircraft, int) and not isinstance(aircraft, bool):  # plant.aircraft=737
+        aircraft = str(aircraft)
     if not isinstance(aircraft, str) or not aircraft:
         raise ConfigError(f"{key}.aircraft", aircraft, "must be the name of a JSBSim aircraft")
     name, preset = resolve_preset(section, key)

@@ -23,7 +23,6 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ..errors import ConfigError
 from ..validators import as_float, as_int, as_mapping
 from . import state as st
 from .jsbsim_config import resolve_preset, validate_mismatch
@@ -98,11 +97,9 @@ def validate(cfg: Mapping) -> dict:
 
 
 def default_samples(cfg: Mapping):
-    """The trajectory's default length: the preset's ``trajectory.samples`` unless given."""
-    try:
-        return trajectory_section(cfg).get("samples")
-    except ConfigError:
-        return None  # the plant section is refused with its own message by validate
+    """The trajectory's default length: the preset's ``trajectory.samples`` unless given (a
+    preset that does not exist is refused here, naming the plant's key)."""
+    return trajectory_section(cfg).get("samples")
 
 
 def from_config(section, *, T=0.5):
