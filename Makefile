@@ -29,11 +29,16 @@ bench:  ## benchmark scripts: print ratios measured in one run
 clean:
 	rm -rf build dist *.egg-info .pytest_cache .ruff_cache
 
-paper:  ## the runs of the paper's figures 3-17 (conf/experiment/paper.yaml) into runs/paper/, and their report
-	$(BIN)/msev run -m +experiment=paper; rc=$$?; \
-	MPLBACKEND=Agg $(BIN)/msev report runs/paper || exit 1; \
+PLANT ?= aerosonde
+AIRCRAFT ?=
+PAPER_ARGS = $(if $(filter jsbsim,$(PLANT)),plant=jsbsim $(if $(AIRCRAFT),plant.aircraft=$(AIRCRAFT)))
+PAPER_DIR = runs/paper$(if $(filter jsbsim,$(PLANT)),-jsbsim-$(or $(AIRCRAFT),c172x))
+
+paper:  ## the runs of the paper's figures 3-17 (conf/experiment/paper.yaml) into runs/paper/, and their report; PLANT=jsbsim AIRCRAFT=f16: on a JSBSim aircraft, into runs/paper-jsbsim-f16/
+	$(BIN)/msev run -m +experiment=paper $(PAPER_ARGS) hydra.sweep.dir=$(PAPER_DIR); rc=$$?; \
+	MPLBACKEND=Agg $(BIN)/msev report $(PAPER_DIR) || exit 1; \
 	for n in 03 04 05 06 07 08 09 10 11 12 13 14 15 16 17; do \
-	  ls runs/paper/report/fig$${n}_*.png >/dev/null 2>&1 || { echo "make paper: fig$$n missing"; exit 1; }; \
+	  ls $(PAPER_DIR)/report/fig$${n}_*.png >/dev/null 2>&1 || { echo "make paper: fig$$n missing"; exit 1; }; \
 	done; \
 	exit $$rc
 
