@@ -9,7 +9,9 @@ one session, both ways, each in a fresh ``msev`` process timed from start to exi
   every core).
 
 It prints both wall times, their ratio (the requirement: at least 5), the time that 1000 seeds take
-in Monte Carlo mode extrapolated from N (the requirement: at most 2 minutes on 2 cores), the disk
+in Monte Carlo mode extrapolated from N (the requirement: at most 2 minutes on 2 cores: N seeds
+plus 1000 − N times the cost of a seed more, the difference between N seeds and 4 seeds over
+N − 4), the disk
 use per seed of both log levels, and the peak memory (the proportional set size, PSS, summed over
 the process tree, sampled every 0.1 s) of each run. Exits 1 when a requirement is not met.
 
@@ -31,6 +33,9 @@ import time
 from pathlib import Path
 
 MIN_RATIO = 5.0
+#: The seeds of the short Monte Carlo run that measures the start-up (so that a seed more is
+#: the difference of two runs, not the mean over a run that includes the start-up).
+FEW = 4
 MAX_THOUSAND_S = 120.0
 
 
@@ -99,6 +104,8 @@ def main(argv=None):
     parser.add_argument("--seeds", type=int, default=40, help="N seeds of each way (default 40)")
     parser.add_argument("--thousand", action="store_true", help="also run 1000 seeds, both levels")
     opts = parser.parse_args(argv)
+    if opts.seeds <= FEW:
+        parser.error(f"--seeds must be more than {FEW}")
     n, first = opts.seeds, 1000
     cores = len(os.sched_getaffinity(0))
     ok = True
@@ -112,24 +119,35 @@ def main(argv=None):
                                  tmp)  # fmt: skip
         mc, mc_mem = timed(msev(f"seed={first}", f"montecarlo.seeds={n}", "log=light", cache,
                                 "hydra.run.dir=mc"), tmp)  # fmt: skip
+        # the cost of one more seed: the same study with FEW seeds, whose time is mostly start-up
+        few, _ = timed(msev(f"seed={first}", f"montecarlo.seeds={FEW}", "log=light", cache,
+                            "hydra.run.dir=few"), tmp)  # fmt: skip
+        marginal = (mc - few) / (n - FEW)
         full_per_seed = logs_bytes(Path(tmp) / "sweep") / n
         light_per_seed = logs_bytes(Path(tmp) / "mc") / n
         ratio = sweep / mc
-        thousand = mc / n * 1000
+        thousand = mc + (1000 - n) * marginal
         print(f"{n} seeds of the default experiment on {cores} cores, nominal cache warm:")
         print(f"  -m seed=... hydra/launcher=joblib: {sweep:7.2f} s wall ({sweep / n:.3f} s a seed)"
               f", peak PSS {sweep_mem / 2**20:.0f} MiB")  # fmt: skip
         print(f"  montecarlo.seeds={n} log=light:    {mc:7.2f} s wall ({mc / n:.3f} s a seed)"
               f", peak PSS {mc_mem / 2**20:.0f} MiB")  # fmt: skip
         print(f"  ratio sweep / Monte Carlo: {ratio:.2f} (at least {MIN_RATIO:g})")
-        print(f"  1000 seeds extrapolated: {thousand:.0f} s (at most {MAX_THOUSAND_S:g} s)")
+        print(
+            f"  Monte Carlo with {FEW} seeds: {few:.2f} s wall; a seed more costs "
+            f"{marginal:.3f} s wall"
+        )
+        print(
+            f"  1000 seeds extrapolated, {n} seeds + {1000 - n} x {marginal:.3f} s: "
+            f"{thousand:.0f} s (at most {MAX_THOUSAND_S:g} s)"
+        )
         print(f"  log per seed: full {full_per_seed / 2**20:.2f} MiB, light "
               f"{light_per_seed / 2**20:.2f} MiB; 1000 seeds: full {full_per_seed * 1e3 / 2**30:.2f}"
               f" GiB, light {light_per_seed * 1e3 / 2**30:.2f} GiB")  # fmt: skip
         ok = ratio >= MIN_RATIO and thousand <= MAX_THOUSAND_S
         if opts.thousand:
             for level in ("light", "full"):
-                wall, mem = timed(msev(f"montecarlo.seeds=1000", f"log={level}", cache,
+                wall, mem = timed(msev("montecarlo.seeds=1000", f"log={level}", cache,
                                        f"hydra.run.dir=k-{level}"), tmp)  # fmt: skip
                 size = disk(Path(tmp) / f"k-{level}")
                 print(f"  1000 seeds, log={level}: {wall:.1f} s wall, peak PSS "

@@ -76,9 +76,11 @@ KERNEL_PACKAGES = {
     "plant": (),
     "trajectory": (),
     "nominal": ("plant", "trajectory"),
-    "controllers": (),
+    "controllers": ("innovations.py",),
     "estimation.py": (),  # top-level modules with kernels of their own only
     "innovations.py": (),
+    # the loop of Fig. 1 compiled: it calls the plant's, the laws' and the estimator's kernels
+    "compiled_loop.py": ("plant", "controllers", "estimation.py", "innovations.py"),
 }
 
 

@@ -177,6 +177,11 @@ class PseudoLinearRegression:
         clips, resets = (int(v) for v in self._events)
         return EstimatorEvents(covariance_resets=resets, trace_clips=clips)
 
+    def kernel_args(self, adapt: bool = True) -> tuple:
+        """The arguments of :func:`rels_update` but y(k), for a compiled loop that calls it."""
+        theta, P, y_hist, u_hist, e_hist = self._state
+        return (theta, P, y_hist, u_hist, e_hist, bool(adapt), *self._options)
+
     def regressor(self) -> np.ndarray:
         """Eq. (11): the regression vector Z(k) from the stored history (:func:`regressor`)."""
         return regressor(self._y, self._u, self._e)

@@ -106,7 +106,11 @@ def stable_within(coeffs, max_radius):
     return True
 
 
-def stabilize_polynomial(coeffs, max_radius=0.99):
+#: The radius that :func:`stabilize_polynomial` pulls the roots of D̂ inside.
+MAX_RADIUS = 0.99
+
+
+def stabilize_polynomial(coeffs, max_radius=MAX_RADIUS):
     """Project a monic polynomial 1 + c₁q⁻¹ + … + cₙq⁻ⁿ onto the stable ones.
 
     Roots z of zⁿ + c₁zⁿ⁻¹ + … + cₙ outside the unit circle are reflected to 1/z̄ (which keeps the

@@ -64,7 +64,7 @@ def _run_one(config, seed, out_dir, overrides):
     from .simulate import execute
 
     path, status, error = execute(seed_config(config, seed), seed_dir(out_dir, seed), False,
-                                  _seed_overrides(overrides, seed))  # fmt: skip
+                                  _seed_overrides(overrides, seed), compiled=True)  # fmt: skip
     return seed, str(path), status, error
 
 

@@ -84,6 +84,7 @@ def run_case(
     max_error=None,
     T=1.0,
     progress=False,
+    compiled=False,
 ):
     """Run one case of the loop of Fig. 1 for ``samples`` steps.
 
@@ -115,6 +116,10 @@ def run_case(
         Sampling period [s], for the datasets derived after the run.
     progress : bool
         A progress bar on stderr.
+    compiled : bool
+        Run the loop in :func:`msev_cli.compiled_loop.run_case_compiled` where it
+        :func:`~msev_cli.compiled_loop.supports` the case: bitwise the same results, without
+        ``step_seconds`` (NaN) or a progress bar.
     """
     K, n = samples, controller.order
     plant.start(K, streams)
@@ -124,15 +129,40 @@ def run_case(
     per_step = [d for d in controller.datasets if d.per_step]
     for d in per_step:
         arr[d.name] = np.full(d.allocate_shape(K, n), np.nan)
-    clips = 0
+    bound = float("inf") if du_max is None else du_max
+    limit = float("inf") if max_error is None else max_error
+    if compiled:
+        from . import compiled_loop  # its kernels load here, not when a configuration is validated
+    if compiled and compiled_loop.supports(plant, controller):
+        outcome = compiled_loop.run_case_compiled(plant, controller, e_m, excitation, bound, limit,
+                                                  arr)  # fmt: skip
+        step_seconds = float("nan")
+    else:
+        *outcome, step_seconds = _python_loop(plant, controller, e_m, excitation, bound, limit,
+                                              arr, progress)  # fmt: skip
+    status, failed_step, reason, clips = outcome
+    arr.update(plant.arrays())
+    arr.update(controller.finish(arr, T))
+    events = {**controller.events(), "du_clips": clips}
+    result = CaseResult(controller.name, arr, events, status, failed_step, reason)
+    result.step_seconds = step_seconds
+    result.metrics = case_metrics(arr["tracking_error"], arr["du"], arr.get("saturated", None))
+    plant.finish_case(arr, result.metrics)
+    units = {**dict(LOOP_DATASETS), **{d.name: d.units for d in controller.datasets}}
+    result.units = _resolve_units({**units, **plant.units}, plant)
+    return result
+
+
+def _python_loop(plant, controller, e_m, excitation, bound, limit, arr, progress):
+    """The loop of :func:`run_case`, step by step in Python: (status, failed_step, reason,
+    clips, step_seconds)."""
+    K, clips = len(e_m), 0
     status, failed_step, reason = "complete", -1, ""
     spent, steps = 0.0, 0
     clock = time.perf_counter
     # the loop runs millions of times in a study: its arrays are looked up once
     y_log, u_log, du_log, e_log = (arr[name] for name, _ in LOOP_DATASETS)
-    per_step = [(d.name, arr[d.name]) for d in per_step]
-    bound = float("inf") if du_max is None else du_max
-    limit = float("inf") if max_error is None else max_error
+    per_step = [(d.name, arr[d.name]) for d in controller.datasets if d.per_step]
     ks = tqdm(range(K), desc=controller.name, leave=False) if progress else range(K)
     for k in ks:
         try:
@@ -141,7 +171,7 @@ def run_case(
                 raise SimulationFailure(k, "non-finite plant output")
             if abs(y_true) > limit:
                 raise SimulationFailure(
-                    k, f"|tracking error| {abs(y_true):.4g} exceeds max_error {max_error:g}"
+                    k, f"|tracking error| {abs(y_true):.4g} exceeds max_error {limit:g}"
                 )
             y = y_true + e_m[k]
             start = clock()
@@ -167,16 +197,7 @@ def run_case(
         y_log[k], u_log[k], du_log[k], e_log[k] = y, u, du, y_true
         for name, values in per_step:
             values[k] = diag[name]
-    arr.update(plant.arrays())
-    arr.update(controller.finish(arr, T))
-    events = {**controller.events(), "du_clips": clips}
-    result = CaseResult(controller.name, arr, events, status, failed_step, reason)
-    result.step_seconds = spent / steps if steps else float("nan")
-    result.metrics = case_metrics(arr["tracking_error"], arr["du"], arr.get("saturated", None))
-    plant.finish_case(arr, result.metrics)
-    units = {**dict(LOOP_DATASETS), **{d.name: d.units for d in controller.datasets}}
-    result.units = _resolve_units({**units, **plant.units}, plant)
-    return result
+    return status, failed_step, reason, clips, (spent / steps if steps else float("nan"))
 
 
 @dataclass
@@ -200,7 +221,7 @@ class RunResult:
         return "complete" if all(c.status == "complete" for c in self.cases) else "failed"
 
 
-def run(config, progress=False):
+def run(config, progress=False, compiled=False):
     """Simulate every case of a validated configuration on common random numbers.
 
     Parameters
@@ -209,6 +230,8 @@ def run(config, progress=False):
         A configuration validated by :func:`msev_cli.schema.validate`.
     progress : bool
         Progress bars on stderr.
+    compiled : bool
+        The compiled loop where it runs a case (:func:`run_case`).
 
     Returns
     -------
@@ -232,6 +255,7 @@ def run(config, progress=False):
                 max_error=config["max_error"],
                 T=config["T"],
                 progress=progress,
+                compiled=compiled,
             )
         )
     plant.finish_run(cases)
@@ -267,18 +291,18 @@ def log_contents(result: RunResult):
     return data, gattrs
 
 
-def execute(config, out_dir, progress=False, overrides=()):
+def execute(config, out_dir, progress=False, overrides=(), compiled=False):
     """Run a validated configuration and write ``out_dir/log.h5``; return (path, status, error).
 
     ``overrides`` (the job's command-line overrides) are stored as the root attribute
-    ``overrides`` so that a sweep report can tabulate jobs by them.
+    ``overrides`` so that a sweep report can tabulate jobs by them. ``compiled``: as :func:`run`.
 
     Any exception during the run is caught and written into a failed log with its message, so
     that nothing is lost and a sweep can go on.
     """
     path = Path(out_dir) / runlog.LOG_NAME
     try:
-        result = run(config, progress=progress)
+        result = run(config, progress=progress, compiled=compiled)
     except Exception as exc:  # noqa: BLE001 - every failure is recorded, none is fatal
         error = f"{type(exc).__name__}: {exc}"
         datasets = {"traceback": traceback.format_exc()}

@@ -41,9 +41,15 @@ def test_a_kernel_depends_on_its_own_package_and_the_packages_it_calls():
     # the estimator's and the predictor's kernels are self-contained: their own file only
     for module in ("estimation.py", "innovations.py"):
         assert cache.kernel_sources(fake_kernel("x", module)) == [PKG / module]
-    assert cache.kernel_sources(fake_kernel("x", "controllers/msev.py")) == sources("controllers")
-    assert set(cache.compiled_sources()) == {*nominal, *sources("controllers"),
-                                             PKG / "estimation.py", PKG / "innovations.py"}  # fmt: skip
+    assert cache.kernel_sources(fake_kernel("x", "controllers/msev.py")) == [
+        *sources("controllers"),
+        PKG / "innovations.py",
+    ]
+    # the compiled loop calls the plant's, the laws', the estimator's and the predictor's kernels
+    loop = cache.kernel_sources(fake_kernel("x", "compiled_loop.py"))
+    assert loop == [PKG / "compiled_loop.py", *sources("plant"), *sources("controllers"),
+                    PKG / "estimation.py", PKG / "innovations.py"]  # fmt: skip
+    assert set(cache.compiled_sources()) == {*nominal, *loop}
     assert cache.package_sources("nominal") == nominal
     # so an edit of the nominal or trajectory package leaves the plant's fingerprint alone, and
     # an edit of the controllers the nominal control's

@@ -8,10 +8,8 @@
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
-from ..cache import drop_stale_kernels
 from ..validators import as_float
 from .base import Case, Law
 from .self_tuning import (
@@ -55,8 +53,10 @@ def msev_gain(phi, psi, W, S, U):
     psi = np.asarray(psi, dtype=float)
     W = np.asarray(W, dtype=float)
     if psi.ndim == 1 and np.ndim(U) == 0:  # one input: the denominator is a scalar
+        from .kernels import single_input_gain
+
         gain = np.empty(len(psi))
-        denom = _single_input_gain(phi, psi, W, np.asarray(S, dtype=float), float(U), gain)
+        denom = single_input_gain(phi, psi, W, np.asarray(S, dtype=float), float(U), gain)
         return gain, denom
     psi2 = psi.reshape(len(psi), -1)
     s2 = np.asarray(S, dtype=float).reshape(psi2.shape)
@@ -67,28 +67,6 @@ def msev_gain(phi, psi, W, S, U):
     if psi.ndim == 1:
         return gain[0], float(denom[0, 0])
     return gain, denom
-
-
-@numba.njit(cache=True)
-def _single_input_gain(phi, psi, W, S, U, gain):
-    """:func:`msev_gain` for one input, into ``gain`` (compiled; it runs at every step of an
-    adaptive case): M = −(WΨ + S)ᵀΦ / (ΨᵀWΨ + U + 2ΨᵀS); returns the denominator."""
-    n = psi.size
-    denom = U
-    for i in range(n):
-        w_psi = 0.0
-        for j in range(n):
-            w_psi += W[i, j] * psi[j]
-        denom += psi[i] * (w_psi + 2.0 * S[i])
-    for j in range(n):
-        total = 0.0
-        for i in range(n):
-            w_psi = 0.0
-            for m in range(n):
-                w_psi += W[i, m] * psi[m]
-            total += (w_psi + S[i]) * phi[i, j]
-        gain[j] = -total / denom
-    return denom
 
 
 class MSEVController(SelfTuningController):
@@ -113,17 +91,44 @@ class MSEVController(SelfTuningController):
         self._U = float(U)
         self._eye = np.eye(self.order)
         self.denominator_min = denominator_min
+        self._counts["denominator_guards"] = 0
+        self._gain_buffer = np.zeros(self.order)  # the gain that the compiled loop updates
 
     def gain(self, phi, psi, gamma):
         # acting on z(k) = E{x(k+1) | Y(k)} − Ψu(k), the minimiser of (2b) has Φ replaced by I;
         # msev_gain's compiled kernel, called directly: it runs at every step of an adaptive case
         gain = np.empty(self.order)
-        denom = _single_input_gain(self._eye if self.current else phi, psi, self._W, self._S,
+        denom = self._kernels.single_input_gain(self._eye if self.current else phi, psi, self._W, self._S,
                                    self._U, gain)  # fmt: skip
         guarded = self.denominator_min is not None and not denom > self.denominator_min
         if guarded:
             gain = np.zeros(self.order)
         return gain, {"denominator_guards": guarded}
+
+    def compiled_args(self):
+        """The estimator's and the law's arguments of :func:`msev_cli.compiled_loop.run_steps`,
+        or None for the law on the current state z(k), which the compiled loop does not run."""
+        if self.current:
+            return None
+        guard = self.denominator_min is not None
+        law = (bool(self.project_d), self._model_theta, self._phi, self._psi, self._gamma,
+               bool(self.feedback), self._W, self._S, self._U, guard,
+               float(self.denominator_min) if guard else 0.0, self._gain_buffer,
+               self.predictor.xhat)  # fmt: skip
+        return self.estimator.kernel_args(self.adapt), law
+
+    def compiled_project(self):
+        """For the compiled loop: the model of the current estimate with D̂ projected
+        (:meth:`project_model`), its gain put where the loop reads it; returns whether the
+        projection and the denominator guard acted, (0 or 1, 0 or 1)."""
+        self.project_model(self.estimator.theta)
+        *_, gain, flags = self._model
+        self._gain_buffer[:] = gain
+        return int(flags["d_projections"]), int(flags["denominator_guards"])
+
+    def compiled_finish(self, d_projections, denominator_guards):
+        """For the compiled loop: the safeguard counts it kept."""
+        self._counts.update(d_projections=d_projections, denominator_guards=denominator_guards)
 
 
 def _validate(section, order):
@@ -167,7 +172,3 @@ LAW = Law(
     build=_build,
     controller=MSEVController,
 )  # fmt: skip
-
-
-# numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
-drop_stale_kernels(_single_input_gain)

@@ -25,6 +25,10 @@ from ..errors import ConfigError
 from ..validators import as_bool, as_choice, as_float, as_float_list, is_number
 from .base import Controller, Dataset
 
+#: :func:`~msev_cli.controllers.kernels.rebuild_model`: D̂ must be projected before the model is
+#: built.
+PROJECT = 2
+
 __all__ = [
     "DATASETS",
     "STATE_ESTIMATES",
@@ -149,13 +153,20 @@ class SelfTuningController(Controller):
         # is validated
         from .. import innovations
         from ..estimation import PseudoLinearRegression
+        from . import kernels
 
         self._innovations = innovations
         self.estimator = PseudoLinearRegression(self.order, theta0=theta0, **estimator)
         self.predictor = innovations.StatePredictor(self.order)
+        self._kernels = kernels
         self._counts = {"d_projections": 0}
-        self._last = None
-        self._model_key = None  # the Θ that self._model was built from
+        # the model (Φ, Ψ, Γ) of the estimate it was built from (none yet: NaN), rebuilt in place
+        n = self.order
+        self._phi, self._psi, self._gamma = np.zeros((n, n)), np.zeros(n), np.zeros(n)
+        self._model_theta = np.full(3 * n, np.nan)
+        self._model, self._acted, self._y = None, [], 0.0
+        # what the loop logs at each step: the live estimate (the loop copies it), eps, gain, x̂
+        self._diag = {"theta": self.estimator.theta, "eps": np.nan, "gain": None, "xhat": None}
 
     def gain(self, phi, psi, gamma):
         """The law's gain for the model (Φ, Ψ, Γ), acting on x̂(k) or, with
@@ -166,42 +177,51 @@ class SelfTuningController(Controller):
 
     def _law(self, theta):
         """Eqs. (5), (8) and the law's gain for the estimate ``theta``, rebuilt only when Θ̂
-        changes: (Φ, Ψ, Γ, gain, flags)."""
-        key = theta.tobytes()
-        if key != self._model_key:
-            inn, n = self._innovations, self.order
-            a, b, d = theta[:n], theta[n : 2 * n], theta[2 * n :]
-            projected = False
-            if self.project_d:
-                d, projected = inn.stabilize_polynomial(d)
-            # new arrays: a law may keep the model it was given
-            phi, psi, gamma = np.empty((n, n)), np.empty(n), np.empty(n)
-            inn.observer_form_into(a, b, d, phi, psi, gamma)
-            gain, flags = self.gain(phi, psi, gamma)
-            flags = {"d_projections": projected, **flags}
-            self._model, self._model_key = (phi, psi, gamma, gain, flags), key
+        changes (:func:`~msev_cli.controllers.kernels.rebuild_model`): (Φ, Ψ, Γ, gain, flags)."""
+        status = self._kernels.rebuild_model(theta, self.project_d, self._model_theta,
+                                             self._phi, self._psi, self._gamma)  # fmt: skip
+        if status == PROJECT:
+            self.project_model(theta)
+        elif status:
+            self._set_gain(False)
         return self._model
+
+    def project_model(self, theta):
+        """The model of an estimate whose D̂ has a root at or beyond the stability radius (rare):
+        D̂ projected by :func:`~msev_cli.innovations.stabilize_polynomial` (numpy's roots), then
+        eqs. (5), (8) and the law's gain."""
+        n, inn = self.order, self._innovations
+        d, projected = inn.stabilize_polynomial(theta[2 * n :])
+        inn.observer_form_into(theta[:n], theta[n : 2 * n], d, self._phi, self._psi, self._gamma)
+        self._model_theta[:] = theta
+        self._set_gain(projected)
+
+    def _set_gain(self, projected):
+        gain, flags = self.gain(self._phi, self._psi, self._gamma)
+        flags = {"d_projections": projected, **flags}
+        self._model = (self._phi, self._psi, self._gamma, gain, flags)
+        self._acted = [event for event, happened in flags.items() if happened]
+        for event in flags:
+            self._counts.setdefault(event, 0)
 
     def control(self, y):
         eps = self.estimator.update(y, adapt=self.adapt)
-        phi, psi, gamma, gain, flags = self._law(self.estimator.theta)
-        for event, happened in flags.items():
-            self._counts[event] = self._counts.get(event, 0) + int(happened)
+        phi, psi, gamma, gain, _ = self._law(self.estimator.theta)
+        for event in self._acted:  # the safeguards that acted for this model, counted per step
+            self._counts[event] = self._counts.get(event, 0) + 1
         xhat = self.predictor.xhat.copy()
         if self.current:  # z(k) = Φx̂(k) + Γ(y(k) − Hx̂(k))
             xhat = phi @ xhat + gamma * (y - xhat[0])
-        du = float(gain @ xhat) if self.feedback else 0.0
-        self._last = (phi, psi, gamma, y, eps, gain, xhat)
+        du = self._kernels.state_feedback(gain, xhat) if self.feedback else 0.0
+        self._y, self._diag["eps"], self._diag["gain"], self._diag["xhat"] = y, eps, gain, xhat
         return du
 
     def commit(self, u):
-        phi, psi, gamma, y, *_ = self._last
         self.estimator.record_input(u)
-        self.predictor.advance(phi, psi, gamma, y, u)
+        self.predictor.advance(self._phi, self._psi, self._gamma, self._y, u)
 
     def diagnostics(self):
-        *_, eps, gain, xhat = self._last
-        return {"theta": self.estimator.theta.copy(), "gain": gain, "xhat": xhat, "eps": eps}
+        return self._diag
 
     def finish(self, arrays, T):
         from ..plant.time_constants import armax_time_constant

@@ -17,6 +17,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from ..errors import SimulationFailure
 from ..validators import as_float, as_int, as_mapping
 from . import state as st
 from .aircraft_config import to_dict, validate_aircraft
@@ -138,7 +139,6 @@ def prepare(config, progress=False):
 
 def _prepare(config, progress):
     from .. import prior
-    from ..errors import SimulationFailure
     from ..nominal import cache_key, load_or_compute_nominal
     from ..trajectory import Trajectory
 
@@ -168,7 +168,8 @@ def _prepare(config, progress):
         "theta_prior": theta,
         "time_constant": tau,
         "prior_hit": prior_hit,
-        "open_loop_steps": {},
+        # the steps AircraftLoopPlant remembers: x(k), u(k), x(k + 1) per step, and which are known
+        "open_loop_steps": _step_memory(K),
     }
 
 
@@ -207,6 +208,15 @@ def build(config, progress=False):
     return plant
 
 
+#: The calm wind of :func:`~msev_cli.plant.integrate.loop_step` (read, never written).
+_CALM = np.zeros(3)
+
+
+def _step_memory(K):
+    """An empty memory of K steps for :func:`~msev_cli.plant.integrate.loop_step`."""
+    return np.zeros((K, 2 * st.N_STATES + st.N_INPUTS)), np.zeros(K, dtype=bool)
+
+
 class AircraftLoopPlant(LoopPlant):
     """The true aircraft in the loop of Fig. 1, tracking the nominal trajectory.
 
@@ -240,9 +250,10 @@ class AircraftLoopPlant(LoopPlant):
         self.theta_prior = None
         self._first_gust = None
         self._notes = []
-        #: step k -> (bytes of x(k) and u(k), x(k+1)) of an uncorrected step without gusts: the open loop's
-        #: flight, the same for every seed, integrated once per process (see :meth:`apply`)
-        self.step_memory = {}
+        #: (memory, known) of :func:`~msev_cli.plant.integrate.loop_step`: the calm, uncorrected
+        #: steps, the open loop's flight, the same for every seed, integrated once per process
+        self.step_memory = None
+        self._failed = np.empty(st.N_STATES)
 
     def prior(self, order, adapts):
         return self.theta_prior
@@ -259,40 +270,47 @@ class AircraftLoopPlant(LoopPlant):
         self._turb = None
         if self.turbulence_factory is not None:
             self._turb = self.turbulence_factory(streams("turbulence"))
+        from .integrate import loop_step  # compiled: loaded when a case starts, not to validate
+
+        self._loop_step = loop_step
+        self._params, self._n_sub = self.aircraft.params, self.aircraft.n_substeps(self.T)
+        # the memory holds calm steps only: a run with gusts neither reads nor fills it
+        calm = self._turb is None and self.step_memory is not None
+        self._remember = calm and len(self.step_memory[1]) >= K
+        self._memory = self.step_memory if self._remember else _step_memory(K)
 
     def output(self, k):
         return float(self._x[k, st.Z] - self._z_ref[k])
 
     def apply(self, k, du):
-        x = self._x[k]
-        u = self.nominal.u[k].copy()
-        limit = self.aircraft.saturation
-        de = u[st.DE] + du
-        self._saturated[k] = abs(de) >= limit
-        u[st.DE] = min(max(de, -limit), limit)
+        wind = _CALM
         if self._turb is not None:
             # the filters are scaled with the airspeed: body velocity relative to the last gust
+            x = self._x[k]
             air = x[:3] - (self._gust[k - 1] if k else 0.0)
             self._gust[k] = self._turb.step(float(np.linalg.norm(air)), float(-x[st.Z]))
-            self._x[k + 1] = self.aircraft.step(k * self.T, x, u, wind=self._gust[k], T=self.T)
-        else:
-            self._x[k + 1] = self._calm_step(k, x, u, du)
-        self._u[k] = u
-        return float(u[st.DE] - self.nominal.u[k, st.DE])
+            wind = self._gust[k]
+        # an uncorrected step in calm air is remembered (the open loop: the same for every seed)
+        code, u_dev = self._loop_step(k, du, self._x, self._u, self.nominal.u, self._saturated,
+                                      self._params, wind, self.T, self._n_sub,
+                                      self._remember and du == 0.0, *self._memory,
+                                      self._failed)  # fmt: skip
+        if code:
+            raise self.domain_failure(k, code)
+        return u_dev
 
-    def _calm_step(self, k, x, u, du):
-        """One step without gusts. An uncorrected step (Δu = 0) is remembered, and a step whose
-        state and input are bitwise those remembered for step k takes the remembered result:
-        the same numbers that integrating again would give, since the step is a function of
-        them alone (no gust, the same time kT and aircraft)."""
-        key = x.tobytes() + u.tobytes()
-        known = self.step_memory.get(k)
-        if known is not None and known[0] == key:
-            return known[1]
-        x_next = self.aircraft.step(k * self.T, x, u, T=self.T)
-        if du == 0.0:
-            self.step_memory[k] = (key, x_next)
-        return x_next
+    def domain_failure(self, k, code):
+        """The :class:`~msev_cli.errors.SimulationFailure` of sample k, whose end state (step
+        k + 1) left the domain with the :func:`~msev_cli.plant.integrate.domain_error` ``code``."""
+        return SimulationFailure(k + 1, self.aircraft.domain_reason(code, self._failed))
+
+    def compiled_args(self):
+        """The plant's arguments of :func:`msev_cli.compiled_loop.run_steps` for the case
+        started, or None in turbulence (whose gusts are computed in Python)."""
+        if self._turb is not None:
+            return None
+        return (self._x, self._u, self.nominal.u, self._saturated, self._params, _CALM, self.T,
+                self._n_sub, self._remember, *self._memory, self._failed, self._z_ref)  # fmt: skip
 
     def arrays(self):
         K = len(self._u)

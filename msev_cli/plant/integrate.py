@@ -436,5 +436,87 @@ def simulate_samples(t0, x0, u_seq, params, wind_seq, T, n_sub, out):
     return -1, 0
 
 
+@njit(cache=True)
+def _same_bits(a, b):
+    """Whether two float arrays hold bitwise the same numbers (-0.0 and 0.0 differ)."""
+    ai, bi = a.view(np.int64), b.view(np.int64)
+    for i in range(ai.size):
+        if ai[i] != bi[i]:
+            return False
+    return True
+
+
+@njit(cache=True)
+def loop_step(k, du, x, u, nominal_u, saturated, params, wind, T, n_sub, remember, memory, known,
+              failed):  # fmt: skip
+    """Sample k of the aircraft in the loop of Fig. 1, in place (compiled: the loop runs it at
+    every step of every case).
+
+    The commanded input is the nominal one with the elevator corrected by ``du`` and saturated at
+    ``params[SATURATION]`` (``saturated[k]`` records whether it was reached); :func:`step` flies
+    the sample from ``x[k]``, and :func:`domain_error` checks the end. On success ``u[k]`` and
+    ``x[k + 1]`` are written; on failure nothing is, and the state that left the domain is
+    ``failed``.
+
+    A step whose state and input are bitwise those of ``memory[k]`` (``known[k]`` true) takes the
+    remembered end state instead of integrating again: the step is a function of them, of the
+    time kT and of the wind alone. ``remember`` (a calm, uncorrected step: no wind, ``du`` 0) stores
+    a successful step there.
+
+    Parameters
+    ----------
+    k : int
+    du : float
+        Elevator correction [rad].
+    x : ndarray, shape (K + 1, 12)
+    u : ndarray, shape (K, 3)
+    nominal_u : ndarray, shape (K, 3)
+    saturated : ndarray of bool, shape (K,)
+    params : ndarray
+    wind : ndarray, shape (3,)
+        Held over the sample.
+    T : float
+    n_sub : int
+    remember : bool
+    memory : ndarray, shape (K, 27)
+        Per step: x(k), u(k), x(k + 1).
+    known : ndarray of bool, shape (K,)
+    failed : ndarray, shape (12,)
+
+    Returns
+    -------
+    code : int
+        0, or the :func:`domain_error` code of the end state.
+    u_dev : float
+        The elevator deviation actually applied, δE(k) − δE_nom(k).
+    """
+    cmd = nominal_u[k].copy()
+    limit = params[SATURATION]
+    de = cmd[DE] + du
+    saturated[k] = abs(de) >= limit
+    cmd[DE] = min(max(de, -limit), limit)
+    xk = x[k]
+    if (
+        known[k]
+        and _same_bits(memory[k, :N_STATES], xk)
+        and _same_bits(memory[k, N_STATES : N_STATES + 3], cmd)
+    ):
+        x1 = memory[k, N_STATES + 3 :].copy()
+    else:
+        x1 = step(k * T, xk, cmd, params, wind, T, n_sub)
+        code = domain_error(x1, params)
+        if code:
+            failed[:] = x1
+            return code, 0.0
+        if remember:
+            memory[k, :N_STATES] = xk
+            memory[k, N_STATES : N_STATES + 3] = cmd
+            memory[k, N_STATES + 3 :] = x1
+            known[k] = True
+    x[k + 1] = x1
+    u[k] = cmd
+    return 0, cmd[DE] - nominal_u[k, DE]
+
+
 # numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
 drop_stale_kernels(step)

@@ -191,7 +191,11 @@ def armax_time_constant(a, T, *, zero_tol=DEFAULT_ZERO_TOL, return_pole=False):
     tau = np.full(rows.shape[0], np.nan)
     pole = np.full(rows.shape[0], complex(np.nan))
     ok = np.all(np.isfinite(rows), axis=1)
-    z = armax_poles(rows[ok]).astype(complex)
+    # the poles of each run of equal rows once (a held estimate repeats one row K times)
+    finite = rows[ok]
+    new = np.ones(len(finite), dtype=bool)
+    new[1:] = np.any(finite[1:] != finite[:-1], axis=1)
+    z = armax_poles(finite[new]).astype(complex)[np.cumsum(new) - 1]
     if z.size:
         mag = np.abs(z)
         with np.errstate(divide="ignore", invalid="ignore"):  # z = 0 is excluded by mag > 0

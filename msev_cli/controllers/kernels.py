@@ -1,0 +1,83 @@
+"""The compiled per-step work of the self-tuning laws that is not an equation of its own.
+
+The equations live in their modules (eq. (12) in :mod:`msev_cli.estimation`, eqs. (4), (5) and (8)
+in :mod:`msev_cli.innovations`, eq. (3b) in :func:`msev_cli.controllers.msev.msev_gain`); this
+module puts them together for the loop, which calls it at every step of every case, and holds
+the compiled single-input form of eq. (3b) that ``msev_gain`` calls. It is imported when a
+controller is built, so that validating a configuration does not load numba.
+"""
+
+from __future__ import annotations
+
+import numba
+
+from ..cache import drop_stale_kernels
+from ..innovations import MAX_RADIUS, observer_form_into, stable_within
+
+__all__ = ["rebuild_model", "single_input_gain", "state_feedback"]
+
+
+@numba.njit(cache=True)
+def rebuild_model(theta, project_d, model_theta, phi, psi, gamma):
+    """The observer canonical form (Φ, Ψ, Γ) of the estimate Θ̂ = ``theta``, eqs. (5) and (8), in
+    place, when Θ̂ is not the estimate ``model_theta`` it was built from (compiled).
+
+    Returns
+    -------
+    int
+        0: Θ̂ equals ``model_theta`` (the model is kept); 1: rebuilt, and ``model_theta`` set to Θ̂;
+        2: ``project_d`` is true and D̂ has a root at or beyond :data:`~msev_cli.innovations.MAX_RADIUS`
+        (:func:`~msev_cli.innovations.stable_within`), so that it must be projected first
+        (:func:`~msev_cli.innovations.stabilize_polynomial`): nothing is written.
+    """
+    m = theta.size
+    same = True
+    for i in range(m):
+        if theta[i] != model_theta[i]:
+            same = False
+            break
+    if same:
+        return 0
+    n = m // 3
+    if project_d and not stable_within(theta[2 * n :], MAX_RADIUS):
+        return 2
+    observer_form_into(theta[:n], theta[n : 2 * n], theta[2 * n :], phi, psi, gamma)
+    for i in range(m):
+        model_theta[i] = theta[i]
+    return 1
+
+
+@numba.njit(cache=True)
+def state_feedback(gain, state):
+    """The correction Δu(k) = gain · s(k) of a single-input state-feedback law (compiled; summed in
+    index order, so that the compiled loop and the Python one give the same bits)."""
+    total = 0.0
+    for i in range(gain.size):
+        total += gain[i] * state[i]
+    return total
+
+
+@numba.njit(cache=True)
+def single_input_gain(phi, psi, W, S, U, gain):
+    """Eq. (3b): :func:`~msev_cli.controllers.msev.msev_gain` for one input, into ``gain`` (compiled; it runs at every step of an
+    adaptive case): M = −(WΨ + S)ᵀΦ / (ΨᵀWΨ + U + 2ΨᵀS); returns the denominator."""
+    n = psi.size
+    denom = U
+    for i in range(n):
+        w_psi = 0.0
+        for j in range(n):
+            w_psi += W[i, j] * psi[j]
+        denom += psi[i] * (w_psi + 2.0 * S[i])
+    for j in range(n):
+        total = 0.0
+        for i in range(n):
+            w_psi = 0.0
+            for m in range(n):
+                w_psi += W[i, m] * psi[m]
+            total += (w_psi + S[i]) * phi[i, j]
+        gain[j] = -total / denom
+    return denom
+
+
+# numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
+drop_stale_kernels(rebuild_model)

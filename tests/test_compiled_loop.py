@@ -1,0 +1,91 @@
+"""The compiled loop (msev_cli.compiled_loop) against the Python loop of simulate.run_case: the
+same datasets bit for bit, the same events, status, failed step and reason."""
+
+import numpy as np
+import pytest
+
+from msev_cli import compiled_loop
+from msev_cli.plant import kind_module
+from msev_cli.simulate import run
+
+#: The default experiment, shortened (its three MSEV cases: the compiled loop runs them all).
+SHORT = ["samples=150", "progress=false"]
+
+
+def bits(a):
+    """The bits of a float array (NaN payloads and signed zeros included)."""
+    return np.ascontiguousarray(a, dtype=np.float64).view(np.int64)
+
+
+def assert_same_cases(python, compiled):
+    assert [c.name for c in python.cases] == [c.name for c in compiled.cases]
+    for p, c in zip(python.cases, compiled.cases, strict=True):
+        assert (p.status, p.failed_step, p.reason) == (c.status, c.failed_step, c.reason), p.name
+        assert p.events == c.events, p.name
+        assert list(p.events) == list(c.events), p.name  # in the same order, as the log keeps it
+        assert set(p.arrays) == set(c.arrays), p.name
+        for key, value in p.arrays.items():
+            np.testing.assert_array_equal(
+                bits(value), bits(c.arrays[key]), err_msg=f"{p.name}/{key}"
+            )
+        assert p.metrics.keys() == c.metrics.keys()
+        for key, value in p.metrics.items():
+            np.testing.assert_array_equal(value, c.metrics[key], err_msg=f"{p.name}@{key}")
+
+
+def both(cfg):
+    return run(cfg), run(cfg, compiled=True)
+
+
+@pytest.mark.parametrize("seed", [0, 11])
+def test_the_default_cases_are_bitwise_those_of_the_python_loop(compose, seed):
+    python, compiled = both(compose(*SHORT, f"seed={seed}"))
+    assert python.status == "complete"
+    assert_same_cases(python, compiled)
+    # it did run compiled: the controller's wall time is not measured there
+    assert all(np.isfinite(c.step_seconds) for c in python.cases)
+    assert all(np.isnan(c.step_seconds) for c in compiled.cases)
+
+
+def test_a_failure_is_recorded_at_the_same_step_with_the_same_reason(compose):
+    # max_error stops the cases; a light true aircraft pitches up beyond the plant's domain
+    for extra in (["max_error=0.5"], ["max_error=1e9", "mismatch.mass_scale=0.4"]):
+        python, compiled = both(compose(*SHORT, "seed=2", *extra))
+        assert python.status == "failed", extra
+        assert_same_cases(python, compiled)
+    assert "max_theta_deg" in python.cases[0].reason
+
+
+@pytest.mark.parametrize(
+    "extra, event",
+    [
+        # an aggressive law: D̂ leaves the unit circle, and each projection (numpy's roots) goes
+        # back to the controller's own method before the compiled loop resumes
+        (["controller.du_max=0.25", "controller.U=1e-6"], "d_projections"),
+        # the denominator guard acts at every step
+        (["controller.denominator_min=1e9"], "denominator_guards"),
+    ],
+)
+def test_the_safeguards_act_and_count_as_in_the_python_loop(compose, extra, event):
+    python, compiled = both(compose(*SHORT, "seed=4", *extra))
+    assert python.cases[0].events[event] > 0
+    assert_same_cases(python, compiled)
+
+
+def test_what_it_does_not_run_falls_back_to_the_python_loop(compose):
+    # gusts are computed in Python and the law on z(k) is not compiled: both stay in Python
+    for extra in (["disturbance=dryden", "samples=40"], ["controller.state_estimate=current"]):
+        cfg = compose(*SHORT, *extra)
+        plant = kind_module(cfg["plant"]["kind"]).build(cfg)
+        plant.start(cfg["samples"], lambda purpose: np.random.default_rng(0))
+        assert (plant.compiled_args() is None) == ("disturbance=dryden" in extra)
+        python, compiled = both(cfg)
+        assert not any(np.isnan(c.step_seconds) for c in compiled.cases)
+        assert_same_cases(python, compiled)
+
+
+def test_a_plant_or_law_without_compiled_arguments_is_not_supported(compose):
+    class Bare:
+        pass
+
+    assert not compiled_loop.supports(Bare(), Bare())
