@@ -15,7 +15,7 @@ N − 4), the disk
 use per seed of both log levels, and the peak memory (the proportional set size, PSS, summed over
 the process tree, sampled every 0.1 s) of each run. Exits 1 when a requirement is not met.
 
-``--seeds N`` sets N (default 40); ``--thousand`` also runs the 1000 seeds themselves, full and light
+``--seeds N`` sets N (default 200: with fewer, the start-up of Monte Carlo mode, ~5 s, weighs on the ratio); ``--thousand`` also runs the 1000 seeds themselves, full and light
 logs, and reports their wall time, peak memory and disk use.
 
 Run: ``make bench`` or ``.venv/bin/python bench/bench_montecarlo.py [--seeds N] [--thousand]``.
@@ -101,7 +101,7 @@ def msev(*args):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--seeds", type=int, default=40, help="N seeds of each way (default 40)")
+    parser.add_argument("--seeds", type=int, default=200, help="N seeds of each way (default 200)")
     parser.add_argument("--thousand", action="store_true", help="also run 1000 seeds, both levels")
     opts = parser.parse_args(argv)
     if opts.seeds <= FEW:

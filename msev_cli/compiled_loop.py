@@ -7,17 +7,16 @@ kernel, :func:`run_steps`, which calls the same compiled functions in the same o
 
 1. y(k) = Z(k) − Z_ref(k) + e_m(k), with the checks of a non-finite output and of ``max_error``;
 2. eq. (12), :func:`~msev_cli.estimation.rels_update`;
-3. eqs. (5) and (8) when Θ̂ changed, :func:`~msev_cli.controllers.kernels.rebuild_model`, and the
-   gain of eq. (3b), :func:`~msev_cli.controllers.kernels.single_input_gain`;
+3. eqs. (5) and (8) when Θ̂ changed, with D̂ projected,
+   :func:`~msev_cli.controllers.kernels.rebuild_model`, and the gain of eq. (3b),
+   :func:`~msev_cli.controllers.kernels.single_input_gain`;
 4. Δu(k) = M x̂(k), bounded by ``du_max``, plus the excitation;
 5. the plant's sample, :func:`~msev_cli.plant.integrate.loop_step`;
 6. eq. (4), :func:`~msev_cli.innovations.predict_state`.
 
 So it writes bitwise the datasets, events, status, failed step and reason of the Python loop
 (``tests/test_compiled_loop.py`` checks it on every case of the default experiment and on failing
-ones). The rare step whose D̂ must be projected (numpy's roots) returns to Python, which projects
-it with the controller's own method and resumes the kernel. The controller's wall time per step
-(``step_seconds``) is not measured here: it is NaN.
+ones). The controller's wall time per step (``step_seconds``) is not measured here: it is NaN.
 """
 
 from __future__ import annotations
@@ -35,22 +34,17 @@ from .plant.state import Z
 __all__ = ["run_case_compiled", "run_steps", "supports"]
 
 # what run_steps returns beside the step
-DONE, NONFINITE_OUTPUT, MAX_ERROR, NONFINITE_DU, DOMAIN, PROJECT = range(6)
+DONE, NONFINITE_OUTPUT, MAX_ERROR, NONFINITE_DU, DOMAIN = range(5)
 # the entries of its counts
 STEP, CLIPS, D_PROJECTIONS, GUARDS, ACTED_D, ACTED_GUARD, DOMAIN_CODE = range(7)
 
 
 @njit(cache=True)
-def run_steps(k, resumed, loop, plant, est, law, logs, carry, counts):
-    """Steps ``k`` … K − 1 of the loop of Fig. 1 (compiled), until the end, a failure or a D̂ to
-    project.
+def run_steps(loop, plant, est, law, logs, counts):
+    """The K steps of the loop of Fig. 1 (compiled), until the end or a failure.
 
     Parameters
     ----------
-    k : int
-    resumed : bool
-        Step k was left at :data:`PROJECT` and its model projected: go on from step 4 with
-        ``carry`` = (y(k), ε(k), y(k) − e_m(k)).
     loop : tuple
         (e_m, excitation, du_max, max_error): the noise and excitation sequences and the bounds.
     plant : tuple
@@ -59,11 +53,11 @@ def run_steps(k, resumed, loop, plant, est, law, logs, carry, counts):
     est : tuple
         The arguments of :func:`~msev_cli.estimation.rels_update` but y(k).
     law : tuple
-        (project_d, model Θ̂, Φ, Ψ, Γ, feedback, W, S, U, guard on, denominator_min, gain, x̂).
+        (project_d, model Θ̂, Φ, Ψ, Γ, projected D̂, feedback, W, S, U, guard on, denominator_min,
+        gain, x̂).
     logs : tuple
         (y, u, Δu, tracking error, Θ̂, ε, gain, x̂), the per-step datasets, written at each step
         that completes.
-    carry : ndarray, shape (3,)
     counts : ndarray of int64
         Indexed by :data:`STEP` (the step running), :data:`CLIPS` … :data:`DOMAIN_CODE`.
 
@@ -72,40 +66,34 @@ def run_steps(k, resumed, loop, plant, est, law, logs, carry, counts):
     k : int
         The step reached.
     why : int
-        :data:`DONE`, :data:`PROJECT` or the failure.
+        :data:`DONE` or the failure.
     """
     e_m, excitation, bound, limit = loop
     x, u, nominal_u, saturated, params, wind, T, n_sub, remember, memory, known, failed, z_ref = (
         plant
     )
     theta, P, y_hist, u_hist, e_hist, adapt, forgetting, posterior, max_trace, reset_trace, p0, events = est  # fmt: skip
-    project_d, model_theta, phi, psi, gamma, feedback, W, S, U, guard, guard_min, gain, xhat = law
+    project_d, model_theta, phi, psi, gamma, d, feedback, W, S, U, guard, guard_min, gain, xhat = (
+        law
+    )
     y_log, u_log, du_log, e_log, theta_log, eps_log, gain_log, xhat_log = logs
-    K = y_log.size
-    while k < K:
+    for k in range(y_log.size):
         counts[STEP] = k
-        if resumed:
-            y, eps, y_true = carry[0], carry[1], carry[2]
-            resumed = False
-        else:
-            y_true = x[k, Z] - z_ref[k]
-            if not np.isfinite(y_true):
-                return k, NONFINITE_OUTPUT
-            if abs(y_true) > limit:
-                return k, MAX_ERROR
-            y = y_true + e_m[k]
-            eps = rels_update(theta, P, y_hist, u_hist, e_hist, y, adapt, forgetting, posterior,
-                              max_trace, reset_trace, p0, events)  # fmt: skip
-            status = rebuild_model(theta, project_d, model_theta, phi, psi, gamma)
-            if status == 2:
-                carry[0], carry[1], carry[2] = y, eps, y_true
-                return k, PROJECT
-            if status == 1:
-                denom = single_input_gain(phi, psi, W, S, U, gain)
-                guarded = guard and not denom > guard_min
-                if guarded:
-                    gain[:] = 0.0
-                counts[ACTED_D], counts[ACTED_GUARD] = 0, guarded
+        y_true = x[k, Z] - z_ref[k]
+        if not np.isfinite(y_true):
+            return k, NONFINITE_OUTPUT
+        if abs(y_true) > limit:
+            return k, MAX_ERROR
+        y = y_true + e_m[k]
+        eps = rels_update(theta, P, y_hist, u_hist, e_hist, y, adapt, forgetting, posterior,
+                          max_trace, reset_trace, p0, events)  # fmt: skip
+        status = rebuild_model(theta, project_d, model_theta, phi, psi, gamma, d)
+        if status:
+            denom = single_input_gain(phi, psi, W, S, U, gain)
+            guarded = guard and not denom > guard_min
+            if guarded:
+                gain[:] = 0.0
+            counts[ACTED_D], counts[ACTED_GUARD] = status == 2, guarded
         counts[D_PROJECTIONS] += counts[ACTED_D]
         counts[GUARDS] += counts[ACTED_GUARD]
         du = state_feedback(gain, xhat) if feedback else 0.0
@@ -126,8 +114,7 @@ def run_steps(k, resumed, loop, plant, est, law, logs, carry, counts):
         gain_log[k] = gain
         xhat_log[k] = xhat
         xhat[:] = predict_state(xhat, phi, psi, gamma, y, u_dev)
-        k += 1
-    return k, DONE
+    return y_log.size, DONE
 
 
 def supports(plant, controller):
@@ -165,15 +152,10 @@ def run_case_compiled(plant, controller, e_m, excitation, du_max, max_error, arr
     logs = tuple(arr[name] for name in names)
     loop = (e_m, excitation, float(du_max), float(max_error))
     plant_args = plant.compiled_args()
-    carry, counts = np.zeros(3), np.zeros(7, dtype=np.int64)
-    k, resumed, why = 0, False, PROJECT
+    counts = np.zeros(7, dtype=np.int64)
     status, failed_step, reason = "complete", -1, ""
     try:
-        while why == PROJECT:
-            k, why = run_steps(k, resumed, loop, plant_args, est, law, logs, carry, counts)
-            if why == PROJECT:
-                counts[ACTED_D], counts[ACTED_GUARD] = controller.compiled_project()
-                resumed = True
+        k, why = run_steps(loop, plant_args, est, law, logs, counts)
     except (np.linalg.LinAlgError, FloatingPointError, ZeroDivisionError) as exc:
         status, failed_step, reason = "failed", int(counts[STEP]), f"{type(exc).__name__}: {exc}"
     else:

@@ -111,11 +111,8 @@ MAX_RADIUS = 0.99
 
 
 def stabilize_polynomial(coeffs, max_radius=MAX_RADIUS):
-    """Project a monic polynomial 1 + c₁q⁻¹ + … + cₙq⁻ⁿ onto the stable ones.
-
-    Roots z of zⁿ + c₁zⁿ⁻¹ + … + cₙ outside the unit circle are reflected to 1/z̄ (which keeps the
-    spectral density of D(q⁻¹)e unchanged up to a gain), and any root still beyond
-    ``max_radius`` is pulled in radially to it.
+    """Project a monic polynomial 1 + c₁q⁻¹ + … + cₙq⁻ⁿ onto the stable ones
+    (:func:`stabilize_into`).
 
     Returns
     -------
@@ -124,19 +121,57 @@ def stabilize_polynomial(coeffs, max_radius=MAX_RADIUS):
     projected : bool
         Whether anything was changed.
     """
-    coeffs = np.asarray(coeffs, dtype=float)
-    if coeffs.size == 0 or stable_within(coeffs, max_radius):  # the cheap exact test first
-        return coeffs.copy(), False
-    roots = np.roots(np.concatenate(([1.0], coeffs)))
-    radius = np.abs(roots)
-    if np.all(radius <= max_radius):
-        return coeffs.copy(), False
-    outside = radius > 1.0
-    roots[outside] = 1.0 / np.conj(roots[outside])
-    radius = np.abs(roots)
-    big = radius > max_radius
-    roots[big] *= max_radius / radius[big]
-    return np.real(np.poly(roots))[1:], True
+    coeffs = np.ascontiguousarray(coeffs, dtype=float)
+    out = np.empty(coeffs.size)
+    return out, bool(stabilize_into(coeffs, float(max_radius), out))
+
+
+@numba.njit(cache=True)
+def stabilize_into(coeffs, max_radius, out):
+    """Project a monic polynomial 1 + c₁q⁻¹ + … + cₙq⁻ⁿ onto the stable ones, into ``out``
+    (compiled: the self-tuning laws call it whenever D̂ changes).
+
+    Roots z of zⁿ + c₁zⁿ⁻¹ + … + cₙ outside the unit circle are reflected to 1/z̄ (which keeps the
+    spectral density of D(q⁻¹)e unchanged up to a gain), and any root still beyond
+    ``max_radius`` is pulled in radially to it. The roots are only computed (the eigenvalues of
+    the companion matrix) when :func:`stable_within`, the cheap exact test, fails.
+
+    Returns
+    -------
+    bool
+        Whether anything was changed (``out`` is ``coeffs`` otherwise).
+    """
+    n = coeffs.size
+    for i in range(n):
+        out[i] = coeffs[i]
+    if n == 0 or stable_within(coeffs, max_radius):
+        return False
+    companion = np.zeros((n, n), dtype=np.complex128)
+    for j in range(n):
+        companion[0, j] = -coeffs[j]
+    for i in range(1, n):
+        companion[i, i - 1] = 1.0
+    roots = np.linalg.eigvals(companion)
+    inside = True
+    for i in range(n):
+        inside = inside and abs(roots[i]) <= max_radius
+    if inside:
+        return False
+    for i in range(n):
+        if abs(roots[i]) > 1.0:
+            roots[i] = 1.0 / np.conj(roots[i])
+        radius = abs(roots[i])
+        if radius > max_radius:
+            roots[i] *= max_radius / radius
+    # the monic polynomial of the new roots: the product of (z − zᵢ), coefficient by coefficient
+    poly = np.zeros(n + 1, dtype=np.complex128)
+    poly[0] = 1.0
+    for i in range(n):
+        for j in range(i + 1, 0, -1):
+            poly[j] -= roots[i] * poly[j - 1]
+    for j in range(n):
+        out[j] = poly[j + 1].real
+    return True
 
 
 @dataclass

@@ -11,6 +11,7 @@ import os
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import h5py
@@ -42,6 +43,22 @@ def _attr_value(value):
             return np.array(value, dtype=h5py.string_dtype())
         return np.asarray(value)
     return value
+
+
+def _numeric_dataset(f, name, value):
+    """``f.create_dataset(name, data=value)`` for a plain numeric array through h5py's low-level
+    calls, which cost half as much (a Monte Carlo seed writes ~40 datasets); any other array
+    through ``create_dataset``."""
+    if value.dtype.kind not in "fiub" or value.dtype.byteorder not in "=|":
+        return f.create_dataset(name, data=value)
+    value = np.require(value, requirements="C")
+    space = h5py.h5s.create_simple(value.shape) if value.ndim else h5py.h5s.create(h5py.h5s.SCALAR)
+    links = h5py.h5p.create(h5py.h5p.LINK_CREATE)
+    links.set_create_intermediate_group(True)
+    dset = h5py.h5d.create(f.id, name.encode(), h5py.h5t.py_create(value.dtype, logical=True), space,
+                           lcpl=links)  # fmt: skip
+    dset.write(h5py.h5s.ALL, h5py.h5s.ALL, value)
+    return h5py.Dataset(dset)
 
 
 def write_log(path, *, config_yaml, status, datasets, attrs=None, group_attrs=None, error=None):
@@ -84,7 +101,7 @@ def write_log(path, *, config_yaml, status, datasets, attrs=None, group_attrs=No
                 if isinstance(value, str):
                     ds = f.create_dataset(name, data=value, dtype=h5py.string_dtype())
                 else:
-                    ds = f.create_dataset(name, data=np.asarray(value))
+                    ds = _numeric_dataset(f, name, np.asarray(value))
                 if units is not None:
                     ds.attrs["units"] = units
             for name, values in (group_attrs or {}).items():
@@ -136,7 +153,8 @@ class RunLog:
     attrs : dict
         Root attributes (``status``, ``schema_version``, ``msev_version``, ``error``, ...).
     config : dict
-        The resolved configuration.
+        The resolved configuration, parsed from ``config_text`` when first asked for (a sweep's
+        summary of 1000 logs needs none of them: parsing each would take it 7 s longer).
     data : dict
         HDF5 path -> ndarray for every dataset except ``/config``.
     units : dict
@@ -147,10 +165,17 @@ class RunLog:
 
     path: Path
     attrs: dict
-    config: dict
+    config_text: str = field(default="{}", repr=False)
     data: dict = field(default_factory=dict)
     units: dict = field(default_factory=dict)
     group_attrs: dict = field(default_factory=dict)
+
+    @cached_property
+    def config(self) -> dict:
+        try:
+            return yaml.load(self.config_text, Loader=_YAML_LOADER) or {}
+        except yaml.YAMLError:
+            raise LogError(f"{self.path}: its /config dataset is not YAML") from None
 
     @property
     def status(self) -> str:
@@ -204,6 +229,19 @@ class RunLog:
         return key.strip("/") in self.data
 
 
+def _read_dataset(f, name):
+    """``f[name][()]``; a plain numeric dataset through h5py's low-level calls (a fifth of the
+    cost: a report of 1000 logs reads 15 000 of them)."""
+    dset = h5py.h5d.open(f.id, name.encode())
+    dtype = dset.dtype
+    if dtype.kind not in "fiu" or dset.get_space().get_simple_extent_type() == h5py.h5s.NULL:
+        return f[name][()]
+    out = np.empty(dset.shape, dtype=dtype)
+    if out.size:
+        dset.read(h5py.h5s.ALL, h5py.h5s.ALL, out)
+    return out[()] if out.ndim == 0 else out
+
+
 def read_log(path, *, data=True) -> RunLog:
     """Read a log; raise :class:`~msev_cli.errors.LogError` if it is not a readable msev log.
 
@@ -235,29 +273,27 @@ def read_log(path, *, data=True) -> RunLog:
         attrs = {k: _plain(v) for k, v in f.attrs.items()}
         try:
             text = f["config"][()].decode() if "config" in f else "{}"
-            config = yaml.load(text, Loader=_YAML_LOADER)
-        except (yaml.YAMLError, AttributeError):
+        except AttributeError:
             raise LogError(f"{path}: its /config dataset is not YAML") from None
-        log = RunLog(path=path, attrs=attrs, config=config or {})
+        log = RunLog(path=path, attrs=attrs, config_text=text)
         if not data:
             return log
 
-        def visit(name, obj):
-            if (
-                data == "metrics"
-                and isinstance(obj, h5py.Dataset)
-                and not name.startswith("metrics/")
-            ):
-                return
-            if isinstance(obj, h5py.Dataset) and name != "config":
-                log.data[name] = obj[()]
-                if "units" in obj.attrs:
-                    log.units[name] = _plain(obj.attrs["units"])
-            elif isinstance(obj, h5py.Group) and len(obj.attrs):
-                log.group_attrs[name] = {k: _plain(v) for k, v in obj.attrs.items()}
+        def visit(name, info):
+            # h5py's low-level walk: the type and the attribute count of every object without
+            # opening it (``visititems`` opens each, ~20 ms a log: a 1000-seed summary's 20 s)
+            name = name.decode()
+            if info.type == h5py.h5o.TYPE_DATASET:
+                if name == "config" or (data == "metrics" and not name.startswith("metrics/")):
+                    return
+                log.data[name] = _read_dataset(f, name)
+                if info.num_attrs and "units" in f[name].attrs:
+                    log.units[name] = _plain(f[name].attrs["units"])
+            elif info.type == h5py.h5o.TYPE_GROUP and info.num_attrs and name != ".":
+                log.group_attrs[name] = {k: _plain(v) for k, v in f[name].attrs.items()}
 
         try:
-            f.visititems(visit)
+            h5py.h5o.visit(f.id, visit, info=True)
         except (OSError, RuntimeError, KeyError) as exc:
             raise LogError(f"{path}: corrupt ({exc})") from None
     return log
@@ -299,6 +335,23 @@ def find_logs(path) -> list[Path]:
     return sorted((p for p in path.rglob(LOG_NAME) if "report" not in p.parts), key=_natural_key)
 
 
+#: YAML of one top-level entry of a configuration, by (key, repr(value)): the seeds of a Monte
+#: Carlo study differ in one entry, and dumping the others again would cost ~4 % of a seed.
+_ENTRY_YAML: dict = {}
+
+
 def config_to_yaml(config: Mapping) -> str:
-    """The configuration as YAML text, keys in their given order."""
-    return yaml.dump(dict(config), Dumper=_YAML_DUMPER, sort_keys=False)
+    """The configuration as YAML text, keys in their given order.
+
+    The text of a block mapping is that of its top-level entries one after the other, so each
+    entry is dumped once per process (and remembered by its ``repr``)."""
+    parts = []
+    for key, value in config.items():
+        memo = (key, repr(value))
+        text = _ENTRY_YAML.get(memo)
+        if text is None:
+            if len(_ENTRY_YAML) > 1024:
+                _ENTRY_YAML.clear()
+            text = _ENTRY_YAML[memo] = yaml.dump({key: value}, Dumper=_YAML_DUMPER, sort_keys=False)
+        parts.append(text)
+    return "".join(parts) if parts else yaml.dump({}, Dumper=_YAML_DUMPER)

@@ -107,3 +107,18 @@ def test_find_logs_orders_numbers_by_value(tmp_path):
         write_log(tmp_path / name / "log.h5", config_yaml="{}", status="complete", datasets={})
     found = [p.parent.name for p in find_logs(tmp_path)]
     assert found == ["U=0.5", "U=1.25", "U=1.5", "U=10", "seed=1", "seed=2", "seed=10"]
+
+
+def test_config_yaml_is_that_of_one_dump_and_reads_back(compose):
+    import yaml
+
+    from msev_cli.log import config_to_yaml
+
+    for overrides in ([], ["plant=armax", "seed=3"], ["disturbance=dryden", "cases=[lqg,pid]"]):
+        cfg = compose(*overrides)
+        # twice: the second from the remembered entries
+        for _ in range(2):
+            text = config_to_yaml(cfg)
+            assert text == yaml.safe_dump(dict(cfg), sort_keys=False)
+            assert yaml.safe_load(text) == dict(cfg)
+    assert yaml.safe_load(config_to_yaml({})) == {}

@@ -12,23 +12,23 @@ from __future__ import annotations
 import numba
 
 from ..cache import drop_stale_kernels
-from ..innovations import MAX_RADIUS, observer_form_into, stable_within
+from ..innovations import MAX_RADIUS, observer_form_into, stabilize_into
 
 __all__ = ["rebuild_model", "single_input_gain", "state_feedback"]
 
 
 @numba.njit(cache=True)
-def rebuild_model(theta, project_d, model_theta, phi, psi, gamma):
+def rebuild_model(theta, project_d, model_theta, phi, psi, gamma, d):
     """The observer canonical form (Φ, Ψ, Γ) of the estimate Θ̂ = ``theta``, eqs. (5) and (8), in
-    place, when Θ̂ is not the estimate ``model_theta`` it was built from (compiled).
+    place, when Θ̂ is not the estimate ``model_theta`` it was built from (compiled). With
+    ``project_d``, D̂ is first projected onto the stable polynomials
+    (:func:`~msev_cli.innovations.stabilize_into`, into ``d``).
 
     Returns
     -------
     int
-        0: Θ̂ equals ``model_theta`` (the model is kept); 1: rebuilt, and ``model_theta`` set to Θ̂;
-        2: ``project_d`` is true and D̂ has a root at or beyond :data:`~msev_cli.innovations.MAX_RADIUS`
-        (:func:`~msev_cli.innovations.stable_within`), so that it must be projected first
-        (:func:`~msev_cli.innovations.stabilize_polynomial`): nothing is written.
+        0: Θ̂ equals ``model_theta`` (the model is kept); 1: rebuilt, and ``model_theta`` set to
+        Θ̂; 2: rebuilt with D̂ projected.
     """
     m = theta.size
     same = True
@@ -39,12 +39,13 @@ def rebuild_model(theta, project_d, model_theta, phi, psi, gamma):
     if same:
         return 0
     n = m // 3
-    if project_d and not stable_within(theta[2 * n :], MAX_RADIUS):
-        return 2
-    observer_form_into(theta[:n], theta[n : 2 * n], theta[2 * n :], phi, psi, gamma)
+    projected = stabilize_into(theta[2 * n :], MAX_RADIUS, d) if project_d else False
+    if not project_d:
+        d[:] = theta[2 * n :]
+    observer_form_into(theta[:n], theta[n : 2 * n], d, phi, psi, gamma)
     for i in range(m):
         model_theta[i] = theta[i]
-    return 1
+    return 2 if projected else 1
 
 
 @numba.njit(cache=True)

@@ -111,20 +111,11 @@ class MSEVController(SelfTuningController):
         if self.current:
             return None
         guard = self.denominator_min is not None
-        law = (bool(self.project_d), self._model_theta, self._phi, self._psi, self._gamma,
+        law = (bool(self.project_d), self._model_theta, self._phi, self._psi, self._gamma, self._d,
                bool(self.feedback), self._W, self._S, self._U, guard,
                float(self.denominator_min) if guard else 0.0, self._gain_buffer,
                self.predictor.xhat)  # fmt: skip
         return self.estimator.kernel_args(self.adapt), law
-
-    def compiled_project(self):
-        """For the compiled loop: the model of the current estimate with D̂ projected
-        (:meth:`project_model`), its gain put where the loop reads it; returns whether the
-        projection and the denominator guard acted, (0 or 1, 0 or 1)."""
-        self.project_model(self.estimator.theta)
-        *_, gain, flags = self._model
-        self._gain_buffer[:] = gain
-        return int(flags["d_projections"]), int(flags["denominator_guards"])
 
     def compiled_finish(self, d_projections, denominator_guards):
         """For the compiled loop: the safeguard counts it kept."""

@@ -25,10 +25,6 @@ from ..errors import ConfigError
 from ..validators import as_bool, as_choice, as_float, as_float_list, is_number
 from .base import Controller, Dataset
 
-#: :func:`~msev_cli.controllers.kernels.rebuild_model`: D̂ must be projected before the model is
-#: built.
-PROJECT = 2
-
 __all__ = [
     "DATASETS",
     "STATE_ESTIMATES",
@@ -163,6 +159,7 @@ class SelfTuningController(Controller):
         # the model (Φ, Ψ, Γ) of the estimate it was built from (none yet: NaN), rebuilt in place
         n = self.order
         self._phi, self._psi, self._gamma = np.zeros((n, n)), np.zeros(n), np.zeros(n)
+        self._d = np.zeros(n)  # D̂ as projected
         self._model_theta = np.full(3 * n, np.nan)
         self._model, self._acted, self._y = None, [], 0.0
         # what the loop logs at each step: the live estimate (the loop copies it), eps, gain, x̂
@@ -176,25 +173,14 @@ class SelfTuningController(Controller):
         raise NotImplementedError
 
     def _law(self, theta):
-        """Eqs. (5), (8) and the law's gain for the estimate ``theta``, rebuilt only when Θ̂
-        changes (:func:`~msev_cli.controllers.kernels.rebuild_model`): (Φ, Ψ, Γ, gain, flags)."""
+        """Eqs. (5), (8) (with D̂ projected, ``project_d``) and the law's gain for the estimate
+        ``theta``, rebuilt only when Θ̂ changes
+        (:func:`~msev_cli.controllers.kernels.rebuild_model`): (Φ, Ψ, Γ, gain, flags)."""
         status = self._kernels.rebuild_model(theta, self.project_d, self._model_theta,
-                                             self._phi, self._psi, self._gamma)  # fmt: skip
-        if status == PROJECT:
-            self.project_model(theta)
-        elif status:
-            self._set_gain(False)
+                                             self._phi, self._psi, self._gamma, self._d)  # fmt: skip
+        if status:
+            self._set_gain(status == 2)
         return self._model
-
-    def project_model(self, theta):
-        """The model of an estimate whose D̂ has a root at or beyond the stability radius (rare):
-        D̂ projected by :func:`~msev_cli.innovations.stabilize_polynomial` (numpy's roots), then
-        eqs. (5), (8) and the law's gain."""
-        n, inn = self.order, self._innovations
-        d, projected = inn.stabilize_polynomial(theta[2 * n :])
-        inn.observer_form_into(theta[:n], theta[n : 2 * n], d, self._phi, self._psi, self._gamma)
-        self._model_theta[:] = theta
-        self._set_gain(projected)
 
     def _set_gain(self, projected):
         gain, flags = self.gain(self._phi, self._psi, self._gamma)
