@@ -2,13 +2,16 @@
 (issue 15 §1, §4).
 
 The same N seeds of the default experiment (three cases, 1200 samples, nominal cache warm) run in
-one session, both ways, each in a fresh ``msev`` process timed from start to exit:
+one session, each way in a fresh ``msev`` process timed from start to exit:
 
-- the sweep: ``msev run -m seed=range(S,S+N) hydra/launcher=joblib`` (a job per seed, every core);
+- today's way, the issue's: ``msev run -m seed=range(S,S+N) hydra/launcher=joblib`` (a job per
+  seed, every core) with the code of the day the issue was filed (``--ref``, default 61734b9,
+  checked out into a temporary git worktree as ``bench/same_logs.py`` does);
+- the same sweep with the current code, which shares every speed-up but Monte Carlo mode's own;
 - Monte Carlo mode: ``msev run seed=S montecarlo.seeds=N log=light`` (one job, warm workers on
   every core).
 
-It prints both wall times, their ratio (the requirement: at least 5), the time that 1000 seeds take
+It prints the wall times, the ratios (the requirement: at least 5 against today's way), the time that 1000 seeds take
 in Monte Carlo mode extrapolated from N (the requirement: at most 2 minutes on 2 cores: N seeds
 plus 1000 − N times the cost of a seed more, the difference between N seeds and 4 seeds over
 N − 4), the disk
@@ -31,6 +34,9 @@ import tempfile
 import threading
 import time
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from same_logs import checkout  # noqa: E402  (a script beside this one)
 
 MIN_RATIO = 5.0
 #: The seeds of the short Monte Carlo run that measures the start-up (so that a seed more is
@@ -66,10 +72,11 @@ def _pss_bytes(pid):
     return 0
 
 
-def timed(cmd, cwd):
+def timed(cmd, cwd, env=None):
     """Run ``cmd``; return (wall seconds, peak PSS of its process tree in bytes)."""
     start = time.perf_counter()
-    proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            env=env)  # fmt: skip
     peak = [0]
 
     def sample():
@@ -102,6 +109,8 @@ def msev(*args):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=200, help="N seeds of each way (default 200)")
+    parser.add_argument("--ref", default="61734b9",
+                        help="the git revision of today's way (default 61734b9)")  # fmt: skip
     parser.add_argument("--thousand", action="store_true", help="also run 1000 seeds, both levels")
     opts = parser.parse_args(argv)
     if opts.seeds <= FEW:
@@ -114,9 +123,21 @@ def main(argv=None):
         # fill the nominal-control and prior caches (and numba's) before anything is timed
         subprocess.run(msev(cache, "hydra.run.dir=warm"), cwd=tmp, check=True,
                        capture_output=True)  # fmt: skip
-        sweep, sweep_mem = timed(msev("-m", f"seed=range({first},{first + n})",
-                                      "hydra/launcher=joblib", cache, "hydra.sweep.dir=sweep"),
-                                 tmp)  # fmt: skip
+        sweep_args = ("-m", f"seed=range({first},{first + n})", "hydra/launcher=joblib")
+        old_src = Path(tmp) / "ref"
+        checkout(opts.ref, old_src)
+        try:
+            old_env = {**os.environ, "PYTHONPATH": str(old_src)}
+            old_cache = f"cache_dir={os.path.join(tmp, 'ref-cache')}"
+            # its numba kernels compiled and its caches filled before it is timed, too
+            subprocess.run(msev(old_cache, "hydra.run.dir=ref-warm"), cwd=tmp, check=True,
+                           capture_output=True, env=old_env)  # fmt: skip
+            today, _ = timed(msev(*sweep_args, old_cache, "hydra.sweep.dir=ref-sweep"), tmp,
+                             old_env)  # fmt: skip
+        finally:
+            subprocess.run(["git", "-C", str(Path(__file__).resolve().parents[1]), "worktree",
+                            "remove", "--force", str(old_src)], capture_output=True)  # fmt: skip
+        sweep, sweep_mem = timed(msev(*sweep_args, cache, "hydra.sweep.dir=sweep"), tmp)
         mc, mc_mem = timed(msev(f"seed={first}", f"montecarlo.seeds={n}", "log=light", cache,
                                 "hydra.run.dir=mc"), tmp)  # fmt: skip
         # the cost of one more seed: the same study with FEW seeds, whose time is mostly start-up
@@ -125,14 +146,17 @@ def main(argv=None):
         marginal = (mc - few) / (n - FEW)
         full_per_seed = logs_bytes(Path(tmp) / "sweep") / n
         light_per_seed = logs_bytes(Path(tmp) / "mc") / n
-        ratio = sweep / mc
+        ratio, ratio_now = today / mc, sweep / mc
         thousand = mc + (1000 - n) * marginal
         print(f"{n} seeds of the default experiment on {cores} cores, nominal cache warm:")
-        print(f"  -m seed=... hydra/launcher=joblib: {sweep:7.2f} s wall ({sweep / n:.3f} s a seed)"
-              f", peak PSS {sweep_mem / 2**20:.0f} MiB")  # fmt: skip
+        print(f"  today's way, -m seed=... hydra/launcher=joblib at {opts.ref}: {today:7.2f} s wall "
+              f"({today / n:.3f} s a seed)")  # fmt: skip
+        print(f"  -m seed=... hydra/launcher=joblib, current code: {sweep:7.2f} s wall "
+              f"({sweep / n:.3f} s a seed), peak PSS {sweep_mem / 2**20:.0f} MiB")  # fmt: skip
         print(f"  montecarlo.seeds={n} log=light:    {mc:7.2f} s wall ({mc / n:.3f} s a seed)"
               f", peak PSS {mc_mem / 2**20:.0f} MiB")  # fmt: skip
-        print(f"  ratio sweep / Monte Carlo: {ratio:.2f} (at least {MIN_RATIO:g})")
+        print(f"  ratio today's way / Monte Carlo: {ratio:.2f} (at least {MIN_RATIO:g}); "
+              f"current sweep / Monte Carlo: {ratio_now:.2f}")  # fmt: skip
         print(
             f"  Monte Carlo with {FEW} seeds: {few:.2f} s wall; a seed more costs "
             f"{marginal:.3f} s wall"

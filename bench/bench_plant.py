@@ -87,7 +87,9 @@ def main():
     t_rhs_numpy = best_time(lambda: rhs_numpy(0.0, x0), 5, 200)
 
     print(f"one sample T = {T} s, closed loop (autothrottle + lateral loop), gusts (1, 1.5, -0.5)")
-    print(f"  msev integrate.step : RK4, {n_sub} substeps, {4 * n_sub} RHS evaluations")
+    method = plant.config["integrator"]
+    stages = {"dop853": 12, "rk4": 4}[method]
+    print(f"  msev integrate.step : {method}, {n_sub} steps, {stages * n_sub} RHS evaluations")
     print(f"      time {t_msev * 1e6:9.1f} us   error {err_msev:.2e}")
     for atol, nfev, err, t_ivp in baselines:
         print(f"  solve_ivp RK45 rtol 1e-8 atol {atol:g}, plain-numpy RHS, {nfev} evaluations")

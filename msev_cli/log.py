@@ -11,7 +11,6 @@ import os
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from functools import cached_property
 from pathlib import Path
 
 import h5py
@@ -153,8 +152,7 @@ class RunLog:
     attrs : dict
         Root attributes (``status``, ``schema_version``, ``msev_version``, ``error``, ...).
     config : dict
-        The resolved configuration, parsed from ``config_text`` when first asked for (a sweep's
-        summary of 1000 logs needs none of them: parsing each would take it 7 s longer).
+        The resolved configuration (empty when read with ``config=False``).
     data : dict
         HDF5 path -> ndarray for every dataset except ``/config``.
     units : dict
@@ -165,17 +163,10 @@ class RunLog:
 
     path: Path
     attrs: dict
-    config_text: str = field(default="{}", repr=False)
+    config: dict
     data: dict = field(default_factory=dict)
     units: dict = field(default_factory=dict)
     group_attrs: dict = field(default_factory=dict)
-
-    @cached_property
-    def config(self) -> dict:
-        try:
-            return yaml.load(self.config_text, Loader=_YAML_LOADER) or {}
-        except yaml.YAMLError:
-            raise LogError(f"{self.path}: its /config dataset is not YAML") from None
 
     @property
     def status(self) -> str:
@@ -242,7 +233,7 @@ def _read_dataset(f, name):
     return out[()] if out.ndim == 0 else out
 
 
-def read_log(path, *, data=True) -> RunLog:
+def read_log(path, *, data=True, config=True) -> RunLog:
     """Read a log; raise :class:`~msev_cli.errors.LogError` if it is not a readable msev log.
 
     Parameters
@@ -253,6 +244,9 @@ def read_log(path, *, data=True) -> RunLog:
         sweep's failure summary or a resume check needs, without loading every dataset.
         ``"metrics"`` also reads the ``/metrics`` datasets and every group's attributes (the
         cases' status and event counts), but no per-step data.
+    config : bool, default True
+        False leaves :attr:`RunLog.config` empty: the summary of a sweep of 1000 jobs reads no
+        configuration, and parsing each would take it 7 s longer.
     """
     path = Path(path)
     if not path.exists():
@@ -272,10 +266,11 @@ def read_log(path, *, data=True) -> RunLog:
             )
         attrs = {k: _plain(v) for k, v in f.attrs.items()}
         try:
-            text = f["config"][()].decode() if "config" in f else "{}"
-        except AttributeError:
+            text = f["config"][()].decode() if config and "config" in f else "{}"
+            parsed = yaml.load(text, Loader=_YAML_LOADER)
+        except (yaml.YAMLError, AttributeError):
             raise LogError(f"{path}: its /config dataset is not YAML") from None
-        log = RunLog(path=path, attrs=attrs, config_text=text)
+        log = RunLog(path=path, attrs=attrs, config=parsed or {})
         if not data:
             return log
 
@@ -297,6 +292,32 @@ def read_log(path, *, data=True) -> RunLog:
         except (OSError, RuntimeError, KeyError) as exc:
             raise LogError(f"{path}: corrupt ({exc})") from None
     return log
+
+
+#: From this many logs on, :func:`read_logs` reads them on every core.
+PARALLEL_READS = 100
+
+
+def _read_or_error(task):
+    path, data, config = task
+    try:
+        return read_log(path, data=data, config=config)
+    except LogError as exc:
+        return exc
+
+
+def read_logs(paths, *, data=True, config=True) -> list:
+    """:func:`read_log` of every path, in order: a :class:`RunLog`, or the
+    :class:`~msev_cli.errors.LogError` that it raised. From :data:`PARALLEL_READS` logs on they
+    are read on every core (:func:`msev_cli.parallel.fork_map`): what a summary of a 1000-seed
+    study reads takes 5 s instead of 10. Use it for headers and metrics (``data=False`` or
+    ``"metrics"``); whole logs are cheaper to read in one process than to send back."""
+    from .parallel import fork_map
+
+    tasks = [(path, data, config) for path in paths]
+    if len(tasks) < PARALLEL_READS:
+        return [_read_or_error(task) for task in tasks]
+    return fork_map(_read_or_error, tasks)
 
 
 def holds_complete_log(directory, config, ignore=()) -> bool:

@@ -26,7 +26,6 @@ A seed that fails is recorded as failed, like any run, and the others go on.
 
 from __future__ import annotations
 
-import os
 import signal
 import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -72,14 +71,6 @@ def _run_chunk(config, seeds, out_dir, overrides):
     return [_run_one(config, s, out_dir, overrides) for s in seeds]
 
 
-def _cores():
-    """The cores this process may run on."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
-
-
 def _ignore_interrupts():
     """Worker initialiser: Ctrl-C is the parent's to handle (it stops the workers)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -118,6 +109,7 @@ def run_seeds(config, out_dir, *, overrides=(), jobs=None, progress=False):
     from tqdm import tqdm
 
     from .log import holds_complete_log
+    from .parallel import cores
 
     first, count = int(config["seed"]), int(config["montecarlo"]["seeds"])
     seeds = list(range(first, first + count))
@@ -127,7 +119,7 @@ def run_seeds(config, out_dir, *, overrides=(), jobs=None, progress=False):
     if not seeds:
         return []
     jobs = config["montecarlo"]["jobs"] if jobs is None else int(jobs)
-    workers = max(1, min(_cores() if jobs == -1 else jobs, len(seeds) - 1))
+    workers = max(1, min(cores() if jobs == -1 else jobs, len(seeds) - 1))
     overrides = list(overrides)
     bar = tqdm(total=len(seeds), desc="seeds", unit="seed", disable=not progress, leave=False,
                file=sys.stderr)  # fmt: skip

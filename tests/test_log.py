@@ -122,3 +122,30 @@ def test_config_yaml_is_that_of_one_dump_and_reads_back(compose):
             assert text == yaml.safe_dump(dict(cfg), sort_keys=False)
             assert yaml.safe_load(text) == dict(cfg)
     assert yaml.safe_load(config_to_yaml({})) == {}
+
+
+def test_read_logs_keeps_the_order_and_the_errors_on_every_core(tmp_path):
+    from msev_cli import log as runlog
+
+    paths = []
+    for i in range(runlog.PARALLEL_READS + 5):  # enough to be read by forked workers
+        path = tmp_path / f"job{i}" / "log.h5"
+        datasets = {
+            "metrics/adaptive/rms_tracking_error": np.float64(i),
+            "cases/adaptive/y": np.ones(3),
+        }
+        write_log(path, config_yaml=f"seed: {i}\n", status="complete", datasets=datasets)
+        paths.append(path)
+    (tmp_path / "bad.h5").write_bytes(b"not hdf5")
+    paths.insert(7, tmp_path / "bad.h5")
+    logs = runlog.read_logs(paths, data="metrics")
+    assert isinstance(logs[7], LogError) and "bad.h5" in str(logs[7])
+    good = [log for log in logs if not isinstance(log, LogError)]
+    assert [log.config["seed"] for log in good] == list(range(runlog.PARALLEL_READS + 5))
+    assert [float(log["metrics/adaptive/rms_tracking_error"]) for log in good] == list(
+        range(runlog.PARALLEL_READS + 5)
+    )
+    assert all("cases/adaptive/y" not in log for log in good)  # metrics only
+    # headers without the configuration: what a sweep's summary reads
+    bare = runlog.read_logs(paths[:3], data=False, config=False)
+    assert [log.config for log in bare] == [{}, {}, {}] and bare[0].complete

@@ -58,14 +58,14 @@ def run_summary(log):
 
 def sweep_summary(paths, root=None):
     """The summary of the logs ``paths`` of a sweep (``root``: their common directory)."""
-    from ..log import read_log
+    from ..log import read_logs
 
     logs, unreadable = [], []
-    for path in paths:
-        try:
-            logs.append(read_log(path, data="metrics"))
-        except MsevError as exc:
-            unreadable.append(str(exc))
+    for entry in read_logs(paths, data="metrics", config=False):
+        if isinstance(entry, MsevError):
+            unreadable.append(str(entry))
+        else:
+            logs.append(entry)
     if not logs:
         return "no readable log"
 

@@ -24,16 +24,13 @@ state = {"sweep_failed": False, "sweep_dir": None}
 
 def sweep_failures(paths):
     """(path, error) of every log of ``paths`` that is not complete."""
-    from ..log import read_log
+    from ..log import read_logs
 
     failures = []
-    for path in paths:
-        try:
-            entry = read_log(path, data=False)
-        except MsevError as exc:
-            failures.append((path, str(exc)))
-            continue
-        if not entry.complete:
+    for path, entry in zip(paths, read_logs(paths, data=False, config=False), strict=True):
+        if isinstance(entry, MsevError):
+            failures.append((path, str(entry)))
+        elif not entry.complete:
             failures.append((path, entry.attrs.get("error", "failed")))
     return failures
 

@@ -90,7 +90,9 @@ def cmd_tune(args):
             raise MsevError(f"{preset_path.parent}: not writable; give --preset-dir DIR")
     storage = Path(opts.storage)
     storage.parent.mkdir(parents=True, exist_ok=True)
-    jobs = opts.jobs or os.cpu_count() or 1
+    from ..parallel import cores
+
+    jobs = opts.jobs or cores()
     results = []
     for name in cases:
         result = tune(name, config, trials=opts.trials, seeds=opts.seeds, jobs=jobs,

@@ -16,7 +16,6 @@ model and the linearised time constants of Fig. 14, cached next to the nominal c
 
 from __future__ import annotations
 
-import os
 from collections import deque
 from pathlib import Path
 
@@ -81,7 +80,9 @@ def linearized_time_constants(section, trajectory, T, nominal, stride, jobs=None
     points : ndarray (P,)
         The samples that were linearised.
     """
-    jobs = max(1, min(2, os.cpu_count() or 1)) if jobs is None else jobs
+    from ..parallel import cores
+
+    jobs = max(1, min(2, cores())) if jobs is None else jobs
     K = len(nominal.u)
     pending, found = deque(), {}
 
