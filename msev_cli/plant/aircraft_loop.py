@@ -71,15 +71,22 @@ def validate(cfg: Mapping) -> dict:
         "mismatch.altitude_offset", mismatch.get("altitude_offset")
     )
     out["mismatch"] = mismatch
-    prior = as_mapping("prior", cfg.get("prior"))
+    out["prior"] = validate_prior(cfg.get("prior"))
+    return out
+
+
+def validate_prior(section):
+    """The ``prior`` section (the offline identification of the prior model, :mod:`msev_cli.prior`)
+    checked and normalised: ``samples`` ≥ 10, ``dither_std`` > 0, ``p0`` > 0 if given. Every
+    aircraft kind has it."""
+    prior = as_mapping("prior", section)
     prior["samples"] = as_int("prior.samples", prior.get("samples"), minimum=10)
     prior["dither_std"] = as_float(
         "prior.dither_std", prior.get("dither_std"), low=0.0, low_open=True
     )
     if "p0" in prior:
         prior["p0"] = as_float("prior.p0", prior["p0"], low=0.0, low_open=True)
-    out["prior"] = prior
-    return out
+    return prior
 
 
 def default_samples(cfg: Mapping):

@@ -23,8 +23,9 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ..validators import as_float, as_int, as_mapping
+from ..validators import as_mapping
 from . import state as st
+from .aircraft_loop import validate_prior
 from .jsbsim_config import resolve_preset, validate_mismatch
 from .jsbsim_config import validate_plant as _validate_section
 from .loop import LoopPlant
@@ -85,14 +86,7 @@ def validate(cfg: Mapping) -> dict:
     out["nominal"] = validate_nominal(nominal)
     out["disturbance"] = disturbances.validate(as_mapping("disturbance", cfg.get("disturbance")))
     out["mismatch"] = validate_mismatch(cfg.get("mismatch"))
-    prior = as_mapping("prior", cfg.get("prior"))
-    prior["samples"] = as_int("prior.samples", prior.get("samples"), minimum=10)
-    prior["dither_std"] = as_float(
-        "prior.dither_std", prior.get("dither_std"), low=0.0, low_open=True
-    )
-    if "p0" in prior:
-        prior["p0"] = as_float("prior.p0", prior["p0"], low=0.0, low_open=True)
-    out["prior"] = prior
+    out["prior"] = validate_prior(cfg.get("prior"))
     return out
 
 
