@@ -92,6 +92,14 @@ def test_deflection_figures_plot_z_minus_z_nominal(logs, draw, key, number, h5):
     assert ax.get_ylabel() == "deflection [m]" and ax.get_xlabel() == "sample"
 
 
+def test_the_elevator_axis_takes_the_logged_unit(logs):
+    # JSBSim's elevator command is normalised (unit "1"): no radians on its axis
+    log = logs["n4"]
+    normalised = dataclasses.replace(log, units={**log.units, "nominal/u": "1"})
+    assert only_axes(F.fig08(normalised)).get_ylabel() == r"$\delta_E$ [-]"
+    assert only_axes(F.fig08(log)).get_ylabel() == r"$\delta_E$ [rad]"
+
+
 def test_a_nominal_figure_refuses_a_log_of_another_horizon(logs):
     with pytest.raises(F.MissingData, match="horizon 4, not 20"):
         F.fig05(logs["n4"])

@@ -278,7 +278,8 @@ def _nominal_control(log, number):
     fig, ax = new_figure(FIGURES_BY_NUMBER[number].caption)
     ax.plot(_samples(u.shape[0]), u[:, 1], drawstyle="steps-post", label=r"$\delta_E^{nom}$")
     ax.set_xlabel("sample")
-    ax.set_ylabel(r"$\delta_E$ [rad]")
+    # rad on msev's aircraft; JSBSim's normalised command (−1…1) has no unit
+    ax.set_ylabel(rf"$\delta_E$ [{_unit_text(log, 'nominal/u', 'rad')}]")
     return fig
 
 
