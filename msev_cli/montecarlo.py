@@ -4,7 +4,7 @@
 experiment and writes one log per seed, ``<run dir>/seed=<s>/log.h5``: the layout of a sweep over
 ``seed``, so that ``msev report``, ``resume=true``, the failure summary and ``msev rerun`` work on
 it as on a sweep. Every seed's log is the log that ``msev run seed=<s>`` (with the same other
-overrides) writes: the same configuration, the same code path, bitwise the same datasets.
+overrides) writes: the same configuration and bitwise the same datasets.
 
 Where the time goes instead (docs/benchmarks.md measures it against ``msev run -m seed=...
 hydra/launcher=joblib``):
@@ -19,6 +19,8 @@ hydra/launcher=joblib``):
 - the open loop's flight, the same for every seed when there is neither turbulence nor
   excitation, is integrated once per process and reused step by step, wherever the state and the
   input are bitwise those already integrated (:class:`~msev_cli.plant.aircraft_loop.AircraftLoopPlant`);
+- the MSEV cases in calm air run in the loop compiled whole (:mod:`msev_cli.compiled_loop`, bitwise
+  the Python loop of a single run, without its wall time per step);
 - ``log=light`` keeps only the metrics and the series of the report's figures.
 
 A seed that fails is recorded as failed, like any run, and the others go on.
