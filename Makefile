@@ -23,8 +23,9 @@ format:
 	$(BIN)/ruff format .
 	$(BIN)/ruff check --fix .
 
-bench:  ## benchmark scripts: print ratios measured in one run
-	@for f in bench/bench_*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done
+bench:  ## benchmark scripts: print ratios measured in one run; every script runs, then the failed ones are named
+	@failed=""; for f in bench/bench_*.py; do echo "== $$f"; $(BIN)/python $$f || failed="$$failed $$f"; done; \
+	if [ -n "$$failed" ]; then echo "bench: requirement not met in:$$failed"; exit 1; fi
 
 clean:
 	rm -rf build dist *.egg-info .pytest_cache .ruff_cache
