@@ -142,7 +142,7 @@ def _clean(out_dir):
 
 def _save(fig, out_dir, name, formats) -> dict:
     """Save ``fig`` as ``out_dir/name.<fmt>`` for each format; return format -> file name."""
-    from .figures import DPI
+    from .figure_style import DPI
 
     files = {}
     for i, fmt in enumerate(formats):

@@ -122,7 +122,7 @@ def _label(units, key):
 def distribution_figure(runs, units):
     """The RMS tracking error of every seed, per case: a box over the seeds whose case completed,
     every seed as a dot, and the number of failed seeds written under the case."""
-    from .figures import new_figure
+    from .figure_style import new_figure
 
     records = _records(runs)
     cases = _cases(runs)
@@ -155,7 +155,7 @@ def traces_figure(runs, units):
     """The tracking error of every case on the run of the smallest seed, one panel per case on
     common axes. The y range is that of the cases that completed; a failed case is cut at the
     frame and its failure step marked."""
-    from .figures import new_figure
+    from .figure_style import new_figure
 
     readable = [r for r in runs if r.log is not None and r.log.cases]
     run = min(readable, key=lambda r: (r.log.config.get("seed", 0), r.label))

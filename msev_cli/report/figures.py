@@ -2,30 +2,31 @@
 :class:`matplotlib.figure.Figure` (no pyplot state), so that a test or a notebook can read the
 plotted data back from its Axes.
 
-Every figure is 6.4 × 3.6 in (960 × 540 px at the PNG resolution of 150 dpi), labelled with its axis
-(the sample k) and units. Its caption (the paper's, and what msev adds, such as how often Δu was
-clipped) is :func:`caption` of the figure; it is drawn into the figure as a title only on request
-(``fig09(log, titles=True)``, :func:`add_title`): a paper sets its captions itself, and the report
-shows them in ``index.html`` and ``tables/figures.csv``. Legends sit above the axes, outside them,
-so that they never cover data. :data:`FIGURES` lists the figures with the run each one needs;
-:func:`select` picks that run from a set of logs.
-
-Spelling: the captions follow the paper's wording in msev's British spelling ("linearised"; the
-paper prints "linearized"), like every other text of the report.
+Each figure is labelled with its axis (the sample k) and units, in the style of
+:mod:`.figure_style`. Its caption is the paper's (:mod:`.figure_registry`), with what msev adds,
+such as how often Δu was clipped. This module is also the report's figure namespace: it re-exports
+the registry (:data:`FIGURES`, :func:`select`) and the style helpers.
 """
 
 from __future__ import annotations
 
-import textwrap
-from collections.abc import Callable
-from dataclasses import dataclass
-
-import matplotlib
 import numpy as np
-from matplotlib.figure import Figure
 
 from ..metrics import BURN_IN
-from .log_values import clip_summary, config_get, disturbance_kind, model_order
+from .figure_registry import FIGURES, FIGURES_BY_NUMBER, ROW_GROUPS, FigureSpec, select
+from .figure_style import (
+    DPI,
+    FIGSIZE,
+    STYLE,
+    MissingData,
+    add_note,
+    add_title,
+    caption,
+    legend_above,
+    new_figure,
+    styled,
+)
+from .log_values import clip_summary, config_get, disturbance_kind, model_order, nominal_horizon
 
 __all__ = [
     "DENSE_CLIPPING",
@@ -46,164 +47,11 @@ __all__ = [
     *[f"fig{n:02d}" for n in range(3, 18)],
 ]
 
-FIGSIZE = (6.4, 3.6)
-"""Size of every figure, inches."""
-
-DPI = 150
-"""Resolution of the PNG files."""
-
-STYLE = {
-    "font.size": 10,
-    "axes.titlesize": 10,
-    "axes.labelsize": 10,
-    "xtick.labelsize": 9,
-    "ytick.labelsize": 9,
-    "legend.fontsize": 9,
-    "axes.grid": True,
-    "axes.formatter.useoffset": False,  # tick labels show the values, not "+7.538" and residues
-    "grid.alpha": 0.35,
-    "grid.linewidth": 0.5,
-    "lines.linewidth": 1.0,
-    "axes.prop_cycle": matplotlib.cycler(
-        color=["#1f4e79", "#c0392b", "#2e8b57", "#8e44ad", "#d35400", "#555555"]
-    ),
-    "svg.hashsalt": "msev",
-    "svg.fonttype": "none",
-    "pdf.fonttype": 42,
-}
-"""Matplotlib settings of every figure (applied with ``matplotlib.rc_context``)."""
-
 ORDINALS = {1: "first", 2: "second", 3: "third", 4: "fourth", 5: "fifth", 6: "sixth"}
 
 DENSE_CLIPPING = 0.2
 """Fraction of clipped steps from which a correction figure draws Δu as a thin line under its
 running mean: a signal that jumps between the bounds at most steps is otherwise a solid band."""
-
-LEGEND_CHARS = 72
-"""Characters (labels, and four per handle) that a legend row above a paper figure holds."""
-
-TITLE_WIDTH = 84
-"""Characters per line of a title drawn into a figure."""
-
-
-class MissingData(Exception):
-    """A log lacks the data a figure needs."""
-
-
-def new_figure(title, nrows=1, ncols=1, figsize=FIGSIZE):
-    """A constrained-layout Figure with ``nrows × ncols`` Axes, captioned ``title``.
-
-    The caption is kept as the figure's label (:func:`caption`), not drawn; :func:`add_title`
-    draws it.
-
-    Parameters
-    ----------
-    title : str
-        The caption.
-    nrows, ncols : int
-    figsize : (float, float)
-        Inches.
-
-    Returns
-    -------
-    (Figure, ndarray of Axes) or (Figure, Axes) when there is one Axes.
-    """
-    with matplotlib.rc_context(STYLE):
-        fig = Figure(figsize=figsize, layout="constrained")
-        axes = fig.subplots(nrows, ncols, squeeze=False)
-    fig.set_label(title)
-    return fig, (axes[0, 0] if axes.size == 1 else axes)
-
-
-def caption(fig) -> str:
-    """The caption of a figure of the report: its title and any notes (:func:`add_note`).
-
-    Parameters
-    ----------
-    fig : matplotlib.figure.Figure
-        A figure made by :func:`new_figure`.
-
-    Returns
-    -------
-    str
-    """
-    return fig.get_label()
-
-
-def add_note(fig, note):
-    """Append the sentence ``note`` to the caption of ``fig`` (after a full stop).
-
-    Parameters
-    ----------
-    fig : matplotlib.figure.Figure
-    note : str
-    """
-    text = caption(fig).rstrip()
-    if text and not text.endswith((".", "!", "?")):
-        text += "."
-    fig.set_label(f"{text} {note}".strip())
-
-
-def add_title(fig):
-    """Draw the caption of ``fig`` into it as its title (wrapped at :data:`TITLE_WIDTH`).
-
-    Parameters
-    ----------
-    fig : matplotlib.figure.Figure
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        ``fig``.
-    """
-    with matplotlib.rc_context(STYLE):
-        fig.suptitle(
-            textwrap.fill(caption(fig), TITLE_WIDTH, break_on_hyphens=False),
-            fontsize=STYLE["axes.titlesize"],
-        )
-    return fig
-
-
-def legend_above(ax, ncol=None, **kwargs):
-    """A legend of ``ax`` above the axes, outside them, so that it covers no data.
-
-    Parameters
-    ----------
-    ax : matplotlib.axes.Axes
-    ncol : int, optional
-        Columns; by default one row when the labels fit :data:`LEGEND_CHARS`, else two rows.
-    **kwargs
-        Passed to :meth:`matplotlib.axes.Axes.legend`.
-
-    Returns
-    -------
-    matplotlib.legend.Legend or None
-        None when ``ax`` has no labelled artist.
-    """
-    handles, labels = ax.get_legend_handles_labels()
-    if not handles:
-        return None
-    if ncol is None:  # one row if the labels fit the width of a paper figure, else two
-        chars = sum(len(text) + 4 for text in labels)
-        ncol = len(handles) if chars <= LEGEND_CHARS else -(-len(handles) // 2)
-    return ax.legend(
-        handles, labels, loc="lower left", bbox_to_anchor=(0.0, 1.01), borderaxespad=0.0,
-        ncol=ncol, frameon=False, handlelength=1.8, columnspacing=1.2, **kwargs,
-    )  # fmt: skip
-
-
-def _styled(draw):
-    """Run a figure function inside the report's matplotlib style; ``titles=True`` draws its
-    caption as the title."""
-
-    def wrapper(log, titles=False):
-        with matplotlib.rc_context(STYLE):
-            fig = draw(log)
-        return add_title(fig) if titles else fig
-
-    wrapper.__name__, wrapper.__doc__ = draw.__name__, draw.__doc__
-    wrapper.__wrapped__ = draw
-    return wrapper
 
 
 # --------------------------------------------------------------------------------------------
@@ -215,21 +63,6 @@ def _need(log, *paths):
     if missing:
         raise MissingData(f"{log.path}: no /{', /'.join(missing)}")
     return [np.asarray(log[p], dtype=float) for p in paths]
-
-
-def _nominal_horizon(log):
-    """The horizon N of a log's ``/nominal`` (its ``horizon`` attribute, else the config's)."""
-    value = log.group_attrs.get("nominal", {}).get("horizon", log.config.get("horizon"))
-    try:
-        return int(value)
-    except (TypeError, ValueError):
-        return None
-
-
-def _has_nominal(log) -> bool:
-    """Whether the log holds a nominal trajectory (``/nominal/x``): an aircraft's, of any plant
-    kind that computes one. What a figure draws is decided by such data, not by the kind."""
-    return "nominal/x" in log
 
 
 #: The symbol of the input correction by plant kind (the log's ``plant_kind``): the elevator of the
@@ -251,7 +84,7 @@ def _samples(n):
 
 
 def _check_nominal(log, horizon):
-    got = _nominal_horizon(log)
+    got = nominal_horizon(log)
     if got != horizon:
         raise MissingData(f"{log.path}: /nominal has horizon {got}, not {horizon}")
 
@@ -260,7 +93,7 @@ def _check_nominal(log, horizon):
 # figures 3–8: the nominal trajectory and control
 
 
-@_styled
+@styled
 def fig03(log):
     """Figure 3: the nominal trajectory in the vertical plane, as the altitude h = −Z_nom (NED's Z
     points down) against X, upwards."""
@@ -293,31 +126,31 @@ def _deflection(log, number):
     return fig
 
 
-@_styled
+@styled
 def fig04(log):
     """Figure 4: the nominal elevator δE for the horizon N = 2."""
     return _nominal_control(log, 4)
 
 
-@_styled
+@styled
 def fig05(log):
     """Figure 5: the nominal elevator δE for the horizon N = 20."""
     return _nominal_control(log, 5)
 
 
-@_styled
+@styled
 def fig06(log):
     """Figure 6: the deflection Z − Z_nom of the nominal flight for N = 2."""
     return _deflection(log, 6)
 
 
-@_styled
+@styled
 def fig07(log):
     """Figure 7: the deflection Z − Z_nom of the nominal flight for N = 20."""
     return _deflection(log, 7)
 
 
-@_styled
+@styled
 def fig08(log):
     """Figure 8: the nominal elevator δE for the chosen horizon N = 4."""
     return _nominal_control(log, 8)
@@ -389,25 +222,25 @@ def _correction(log, number, case):
     return fig
 
 
-@_styled
+@styled
 def fig09(log):
     """Figure 9: tracking error of the adaptive controller."""
     return _tracking_error(log, 9, "adaptive")
 
 
-@_styled
+@styled
 def fig10(log):
     """Figure 10: tracking error of the fixed-parameter controller."""
     return _tracking_error(log, 10, "fixed")
 
 
-@_styled
+@styled
 def fig11(log):
     """Figure 11: input correction Δu of the adaptive controller."""
     return _correction(log, 11, "adaptive")
 
 
-@_styled
+@styled
 def fig12(log):
     """Figure 12: input correction Δu of the fixed-parameter controller."""
     return _correction(log, 12, "fixed")
@@ -446,7 +279,7 @@ def _after_burn_in(ax, series, log_scale=False):
     return start
 
 
-@_styled
+@styled
 def fig13(log):
     """Figure 13: the estimates â₁ … âₙ of the polynomial A (adaptive case), one line each; the y
     range is that of the estimates after the burn-in, the transient before it shaded."""
@@ -476,7 +309,7 @@ def _finite_or_nan(values):
     return values
 
 
-@_styled
+@styled
 def fig14(log):
     """Figure 14: dominant time constant of the 12th-order model linearised along the nominal
     trajectory (solid) and of the adaptive case's estimated ARMAX model (dashed). Non-finite values
@@ -505,7 +338,7 @@ def fig14(log):
     return fig
 
 
-@_styled
+@styled
 def fig15(log):
     """Figure 15: the turbulence velocity v (body y axis) against the sample."""
     (gust,) = _need(log, "disturbance/gust")
@@ -517,7 +350,7 @@ def fig15(log):
     return fig
 
 
-@_styled
+@styled
 def fig16(log):
     """Figure 16: tracking error of the adaptive controller with turbulence."""
     if disturbance_kind(log) == "none":
@@ -525,169 +358,9 @@ def fig16(log):
     return _tracking_error(log, 16, "adaptive")
 
 
-@_styled
+@styled
 def fig17(log):
     """Figure 17: input correction of the adaptive controller with turbulence."""
     if disturbance_kind(log) == "none":
         raise MissingData(f"{log.path}: a run without turbulence")
     return _correction(log, 17, "adaptive")
-
-
-# --------------------------------------------------------------------------------------------
-# the registry
-
-
-@dataclass(frozen=True)
-class FigureSpec:
-    """One paper figure.
-
-    Attributes
-    ----------
-    number : int
-    slug : str
-        File name ``figNN_<slug>.<format>``.
-    caption : str
-        The paper's caption (in msev's spelling); the figure's caption adds notes to it.
-    draw : callable
-        ``draw(log) -> Figure``.
-    needs : str
-        Which run provides it, for the line printed when no log does.
-    accepts : callable
-        ``accepts(log) -> bool``: whether a log has what ``draw`` needs.
-    case : str or None
-        The case it plots, if any.
-    horizon : int or None
-        The prediction horizon N of the nominal control it shows (figures 4–8).
-    """
-
-    number: int
-    slug: str
-    caption: str
-    draw: Callable
-    needs: str
-    accepts: Callable
-    case: str | None = None
-    horizon: int | None = None
-
-    @property
-    def name(self) -> str:
-        return f"fig{self.number:02d}_{self.slug}"
-
-    def missing(self, logs) -> str:
-        """The line printed when no log of ``logs`` provides the figure."""
-        line = f"fig{self.number:02d} needs {self.needs}"
-        if self.horizon is None:
-            return line
-        # runs of this horizon that flew their cases without a nominal trajectory (their plant
-        # computes none), as opposed to runs that failed before it
-        plain = [log for log in logs if log.cases and not _has_nominal(log)]
-        kinds = sorted(
-            {log.plant_kind or "?" for log in plain if log.config.get("horizon") == self.horizon}
-        )
-        if kinds:
-            runs = ", ".join(f"plant={kind}" for kind in kinds)
-            line += f" (an aircraft run: {runs} runs have no /nominal)"
-        return line
-
-
-def _nominal_figure(number, slug, caption, draw, horizon, path):
-    """The spec row of a figure of the nominal control for the horizon N = ``horizon``, drawn
-    from ``path``: its ``needs`` and ``accepts`` follow from the horizon."""
-    return (number, slug, caption, draw, f"a run with horizon={horizon}",
-            lambda log: path in log and _nominal_horizon(log) == horizon, None, horizon)  # fmt: skip
-
-
-def _calm(*paths):
-    return lambda log: disturbance_kind(log) == "none" and all(p in log for p in paths)
-
-
-def _turbulent(*paths):
-    return lambda log: disturbance_kind(log) != "none" and all(p in log for p in paths)
-
-
-_NOMINAL = "nominal/x", "nominal/z_desired"
-_SPECS = [
-    (3, "nominal_trajectory", "Figure 3. Nominal trajectory", fig03,
-     "an aircraft run (a log with /nominal)", lambda log: all(p in log for p in _NOMINAL), None),
-    _nominal_figure(4, "nominal_control_n2",
-                    "Figure 4. Control signal for prediction horizon, N = 2", fig04, 2, "nominal/u"),
-    _nominal_figure(5, "nominal_control_n20",
-                    "Figure 5. Control signal for the prediction horizon, N = 20", fig05, 20,
-                    "nominal/u"),
-    _nominal_figure(6, "deflection_n2",
-                    "Figure 6. Deflection from the nominal trajectory for the prediction horizon, "
-                    "N = 2", fig06, 2, "nominal/deflection"),
-    _nominal_figure(7, "deflection_n20",
-                    "Figure 7. Deflection from the nominal trajectory for the prediction horizon, "
-                    "N = 20", fig07, 20, "nominal/deflection"),
-    _nominal_figure(8, "nominal_control_n4",
-                    "Figure 8. Nominal control for the prediction horizon, N = 4", fig08, 4,
-                    "nominal/u"),
-    (9, "tracking_error_adaptive",
-     "Figure 9. Errors in tracking the nominal state trajectory for the adaptive controller",
-     fig09, "a run with disturbance=none and the adaptive case",
-     _calm("cases/adaptive/tracking_error"), "adaptive"),
-    (10, "tracking_error_fixed",
-     "Figure 10. Errors in tracking the nominal state trajectory for the fixed controller",
-     fig10, "a run with disturbance=none and the fixed case",
-     _calm("cases/fixed/tracking_error"), "fixed"),
-    (11, "correction_adaptive",
-     "Figure 11. Correction of the input sequence for the adaptive controller", fig11,
-     "a run with disturbance=none and the adaptive case", _calm("cases/adaptive/du"),
-     "adaptive"),
-    (12, "correction_fixed",
-     "Figure 12. Correction of the input sequence for the fixed controller", fig12,
-     "a run with disturbance=none and the fixed case", _calm("cases/fixed/du"), "fixed"),
-    (13, "estimated_a", "Figure 13. Estimated parameters of the polynomial A", fig13,
-     "a run with disturbance=none and the adaptive case", _calm("cases/adaptive/theta"),
-     "adaptive"),
-    (14, "time_constants",
-     "Figure 14. Time constant histories: linearised 12th-order model (solid) versus the "
-     "fourth-order ARMAX model (dashed)", fig14,
-     "an aircraft run with disturbance=none and the adaptive case (with /linearization)",
-     _calm("linearization/time_constant", "cases/adaptive/time_constant"), "adaptive"),
-    (15, "turbulence_v", "Figure 15. Air turbulence velocity versus sample", fig15,
-     "a run with turbulence (disturbance=paper)", _turbulent("disturbance/gust"), None),
-    (16, "tracking_error_turbulence",
-     "Figure 16. Errors in tracking the nominal state trajectory in the presence of "
-     "air-turbulence signals", fig16,
-     "a run with turbulence (disturbance=paper) and the adaptive case",
-     _turbulent("cases/adaptive/tracking_error"), "adaptive"),
-    (17, "correction_turbulence",
-     "Figure 17. Correction of the input sequence in the presence of air-turbulence signals",
-     fig17, "a run with turbulence (disturbance=paper) and the adaptive case",
-     _turbulent("cases/adaptive/du"), "adaptive"),
-]  # fmt: skip
-
-FIGURES = tuple(FigureSpec(*spec) for spec in _SPECS)
-"""The paper's figures 3–17 in order."""
-
-FIGURES_BY_NUMBER = {spec.number: spec for spec in FIGURES}
-
-ROW_GROUPS = {4: "nominal_control", 5: "nominal_control", 6: "deflection", 7: "deflection",
-              9: "tracking_error", 10: "tracking_error", 11: "correction", 12: "correction"}  # fmt: skip
-"""Figures shown side by side on the index page: the same quantity for two horizons (4 and 5,
-6 and 7) or for the adaptive and the fixed case (9 and 10, 11 and 12)."""
-
-
-def _rank(log):
-    """Sort key of the logs that can provide a figure: complete runs first, then runs with a
-    nominal trajectory (the aircraft), the paper's N = 4 and n = 4, the paper's turbulence
-    filter, the smallest seed."""
-    order = config_get(log.config, "model.order")
-    seed = log.config.get("seed")
-    return (
-        not log.complete,
-        not _has_nominal(log),
-        _nominal_horizon(log) != 4,
-        order != 4,
-        disturbance_kind(log) not in ("none", "paper"),
-        seed if isinstance(seed, int) else 1 << 62,
-        str(log.path),
-    )
-
-
-def select(spec, logs):
-    """The log that figure ``spec`` is drawn from (see :func:`_rank`), or None."""
-    candidates = [log for log in logs if spec.accepts(log)]
-    return min(candidates, key=_rank) if candidates else None

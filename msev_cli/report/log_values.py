@@ -21,7 +21,9 @@ __all__ = [
     "config_get",
     "disturbance_kind",
     "du_bound",
+    "has_nominal",
     "model_order",
+    "nominal_horizon",
 ]
 
 #: Metric columns of the tables: name -> (label, units key). ``"output"`` and ``"input"`` take the
@@ -60,6 +62,21 @@ def disturbance_kind(log) -> str:
     if isinstance(section, dict):
         return str(section.get("kind", "none"))
     return "none" if section in (None, "none") else str(section)
+
+
+def nominal_horizon(log):
+    """The horizon N of a log's ``/nominal`` (its ``horizon`` attribute, else the config's)."""
+    value = log.group_attrs.get("nominal", {}).get("horizon", log.config.get("horizon"))
+    try:
+        return int(value)
+    except (TypeError, ValueError):
+        return None
+
+
+def has_nominal(log) -> bool:
+    """Whether the log holds a nominal trajectory (``/nominal/x``): an aircraft's, of any plant
+    kind that computes one. What a figure draws is decided by such data, not by the kind."""
+    return "nominal/x" in log
 
 
 def model_order(log, theta=None):

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .figures import STYLE, add_note, new_figure
+from .figure_style import STYLE, add_note, new_figure
 from .log_values import METRICS
 from .sweep_aggregation import pivots
 

@@ -1,0 +1,185 @@
+"""The look of every figure of the report: its size, resolution and matplotlib style, and the
+figure, caption, title and legend helpers that the paper's figures (:mod:`.figures`), the sweep's
+(:mod:`.sweep_figures`) and the comparison's share.
+
+Every figure is 6.4 × 3.6 in (960 × 540 px at the PNG resolution of 150 dpi). Its caption is
+:func:`caption` of the figure; it is drawn into the figure as a title only on request
+(:func:`add_title`): a paper sets its captions itself, and the report shows them in
+``index.html`` and ``tables/figures.csv``. Legends sit above the axes, outside them, so that they
+never cover data.
+"""
+
+from __future__ import annotations
+
+import textwrap
+
+import matplotlib
+from matplotlib.figure import Figure
+
+__all__ = [
+    "DPI",
+    "FIGSIZE",
+    "LEGEND_CHARS",
+    "STYLE",
+    "TITLE_WIDTH",
+    "MissingData",
+    "add_note",
+    "add_title",
+    "caption",
+    "legend_above",
+    "new_figure",
+    "styled",
+]
+
+FIGSIZE = (6.4, 3.6)
+"""Size of every figure, inches."""
+
+DPI = 150
+"""Resolution of the PNG files."""
+
+STYLE = {
+    "font.size": 10,
+    "axes.titlesize": 10,
+    "axes.labelsize": 10,
+    "xtick.labelsize": 9,
+    "ytick.labelsize": 9,
+    "legend.fontsize": 9,
+    "axes.grid": True,
+    "axes.formatter.useoffset": False,  # tick labels show the values, not "+7.538" and residues
+    "grid.alpha": 0.35,
+    "grid.linewidth": 0.5,
+    "lines.linewidth": 1.0,
+    "axes.prop_cycle": matplotlib.cycler(
+        color=["#1f4e79", "#c0392b", "#2e8b57", "#8e44ad", "#d35400", "#555555"]
+    ),
+    "svg.hashsalt": "msev",
+    "svg.fonttype": "none",
+    "pdf.fonttype": 42,
+}
+"""Matplotlib settings of every figure (applied with ``matplotlib.rc_context``)."""
+
+LEGEND_CHARS = 72
+"""Characters (labels, and four per handle) that a legend row above a paper figure holds."""
+
+TITLE_WIDTH = 84
+"""Characters per line of a title drawn into a figure."""
+
+
+class MissingData(Exception):
+    """A log lacks the data a figure needs."""
+
+
+def new_figure(title, nrows=1, ncols=1, figsize=FIGSIZE):
+    """A constrained-layout Figure with ``nrows × ncols`` Axes, captioned ``title``.
+
+    The caption is kept as the figure's label (:func:`caption`), not drawn; :func:`add_title`
+    draws it.
+
+    Parameters
+    ----------
+    title : str
+        The caption.
+    nrows, ncols : int
+    figsize : (float, float)
+        Inches.
+
+    Returns
+    -------
+    (Figure, ndarray of Axes) or (Figure, Axes) when there is one Axes.
+    """
+    with matplotlib.rc_context(STYLE):
+        fig = Figure(figsize=figsize, layout="constrained")
+        axes = fig.subplots(nrows, ncols, squeeze=False)
+    fig.set_label(title)
+    return fig, (axes[0, 0] if axes.size == 1 else axes)
+
+
+def caption(fig) -> str:
+    """The caption of a figure of the report: its title and any notes (:func:`add_note`).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        A figure made by :func:`new_figure`.
+
+    Returns
+    -------
+    str
+    """
+    return fig.get_label()
+
+
+def add_note(fig, note):
+    """Append the sentence ``note`` to the caption of ``fig`` (after a full stop).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    note : str
+    """
+    text = caption(fig).rstrip()
+    if text and not text.endswith((".", "!", "?")):
+        text += "."
+    fig.set_label(f"{text} {note}".strip())
+
+
+def add_title(fig):
+    """Draw the caption of ``fig`` into it as its title (wrapped at :data:`TITLE_WIDTH`).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``fig``.
+    """
+    with matplotlib.rc_context(STYLE):
+        fig.suptitle(
+            textwrap.fill(caption(fig), TITLE_WIDTH, break_on_hyphens=False),
+            fontsize=STYLE["axes.titlesize"],
+        )
+    return fig
+
+
+def legend_above(ax, ncol=None, **kwargs):
+    """A legend of ``ax`` above the axes, outside them, so that it covers no data.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    ncol : int, optional
+        Columns; by default one row when the labels fit :data:`LEGEND_CHARS`, else two rows.
+    **kwargs
+        Passed to :meth:`matplotlib.axes.Axes.legend`.
+
+    Returns
+    -------
+    matplotlib.legend.Legend or None
+        None when ``ax`` has no labelled artist.
+    """
+    handles, labels = ax.get_legend_handles_labels()
+    if not handles:
+        return None
+    if ncol is None:  # one row if the labels fit the width of a paper figure, else two
+        chars = sum(len(text) + 4 for text in labels)
+        ncol = len(handles) if chars <= LEGEND_CHARS else -(-len(handles) // 2)
+    return ax.legend(
+        handles, labels, loc="lower left", bbox_to_anchor=(0.0, 1.01), borderaxespad=0.0,
+        ncol=ncol, frameon=False, handlelength=1.8, columnspacing=1.2, **kwargs,
+    )  # fmt: skip
+
+
+def styled(draw):
+    """Run a figure function inside the report's matplotlib style; ``titles=True`` draws its
+    caption as the title."""
+
+    def wrapper(log, titles=False):
+        with matplotlib.rc_context(STYLE):
+            fig = draw(log)
+        return add_title(fig) if titles else fig
+
+    wrapper.__name__, wrapper.__doc__ = draw.__name__, draw.__doc__
+    wrapper.__wrapped__ = draw
+    return wrapper
