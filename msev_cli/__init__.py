@@ -19,8 +19,9 @@ The Python API (:mod:`msev_cli.api`)::
     msev.report("runs/multirun/x")             # the report of a run or a sweep
 """
 
-from importlib import import_module
 from importlib.metadata import PackageNotFoundError, version
+
+from .lazy import lazy_namespace
 
 try:
     __version__ = version("msev")
@@ -39,11 +40,4 @@ _HOMES = {
 }
 
 
-def __getattr__(name):
-    if name in _HOMES:
-        return getattr(import_module(f".{_HOMES[name]}", __name__), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(__all__)
+__getattr__, __dir__ = lazy_namespace(__name__, _HOMES, __all__)

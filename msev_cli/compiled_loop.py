@@ -31,7 +31,7 @@ from .innovations import predict_state
 from .plant.integrate import loop_step
 from .plant.state import Z
 
-__all__ = ["run_case_compiled", "run_steps", "supports"]
+__all__ = ["run_case_compiled", "run_steps"]
 
 # what run_steps returns beside the step
 DONE, NONFINITE_OUTPUT, MAX_ERROR, NONFINITE_DU, DOMAIN = range(5)
@@ -117,25 +117,15 @@ def run_steps(loop, plant, est, law, logs, counts):
     return y_log.size, DONE
 
 
-def supports(plant, controller):
-    """Whether :func:`run_case_compiled` can run this case: the plant and the controller both
-    offer their compiled arguments (``compiled_args()`` not None)."""
-    plant_args = getattr(plant, "compiled_args", None)
-    law_args = getattr(controller, "compiled_args", None)
-    return (
-        plant_args is not None
-        and law_args is not None
-        and (plant_args() is not None and law_args() is not None)
-    )
-
-
 def run_case_compiled(plant, controller, e_m, excitation, du_max, max_error, arr):
-    """The loop of :func:`msev_cli.simulate.run_case` over a started plant, in :func:`run_steps`.
+    """The loop of :func:`msev_cli.simulate.run_case` over a started plant, in :func:`run_steps`,
+    where the plant and the controller both offer their compiled arguments (``compiled_args()``
+    not None).
 
     Parameters
     ----------
     plant, controller
-        A started plant and a controller that :func:`supports` accepts.
+        A started plant and a controller.
     e_m, excitation : ndarray, shape (K,)
     du_max, max_error : float
         The bounds (inf: none).
@@ -144,14 +134,17 @@ def run_case_compiled(plant, controller, e_m, excitation, du_max, max_error, arr
 
     Returns
     -------
-    status, failed_step, reason, clips
-        As the Python loop records them.
+    (status, failed_step, reason, clips) or None
+        As the Python loop records them; None where the case cannot run compiled (nothing run).
     """
-    est, law = controller.compiled_args()
+    plant_args = getattr(plant, "compiled_args", lambda: None)()
+    law_args = getattr(controller, "compiled_args", lambda: None)()
+    if plant_args is None or law_args is None:
+        return None
+    est, law = law_args
     names = ("y", "u_dev", "du", "tracking_error", "theta", "eps", "gain", "xhat")
     logs = tuple(arr[name] for name in names)
     loop = (e_m, excitation, float(du_max), float(max_error))
-    plant_args = plant.compiled_args()
     counts = np.zeros(7, dtype=np.int64)
     status, failed_step, reason = "complete", -1, ""
     try:

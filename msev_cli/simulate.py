@@ -117,9 +117,8 @@ def run_case(
     progress : bool
         A progress bar on stderr.
     compiled : bool
-        Run the loop in :func:`msev_cli.compiled_loop.run_case_compiled` where it
-        :func:`~msev_cli.compiled_loop.supports` the case: bitwise the same results, without
-        ``step_seconds`` (NaN) or a progress bar.
+        Run the loop in :func:`msev_cli.compiled_loop.run_case_compiled` where it can run the
+        case: bitwise the same results, without ``step_seconds`` (NaN) or a progress bar.
     """
     K, n = samples, controller.order
     plant.start(K, streams)
@@ -131,13 +130,13 @@ def run_case(
         arr[d.name] = np.full(d.allocate_shape(K, n), np.nan)
     bound = float("inf") if du_max is None else du_max
     limit = float("inf") if max_error is None else max_error
+    outcome, step_seconds = None, float("nan")
     if compiled:
         from . import compiled_loop  # its kernels load here, not when a configuration is validated
-    if compiled and compiled_loop.supports(plant, controller):
+
         outcome = compiled_loop.run_case_compiled(plant, controller, e_m, excitation, bound, limit,
                                                   arr)  # fmt: skip
-        step_seconds = float("nan")
-    else:
+    if outcome is None:
         *outcome, step_seconds = _python_loop(plant, controller, e_m, excitation, bound, limit,
                                               arr, progress)  # fmt: skip
     status, failed_step, reason, clips = outcome

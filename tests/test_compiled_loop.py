@@ -84,8 +84,13 @@ def test_what_it_does_not_run_falls_back_to_the_python_loop(compose):
         assert_same_cases(python, compiled)
 
 
-def test_a_plant_or_law_without_compiled_arguments_is_not_supported(compose):
+def test_a_plant_or_law_without_compiled_arguments_is_not_run_compiled(compose):
     class Bare:
         pass
 
-    assert not compiled_loop.supports(Bare(), Bare())
+    arr = {"y": np.full(3, np.nan)}
+    assert (
+        compiled_loop.run_case_compiled(Bare(), Bare(), np.zeros(3), np.zeros(3), 1.0, 1.0, arr)
+        is None
+    )
+    assert np.isnan(arr["y"]).all()  # nothing was run

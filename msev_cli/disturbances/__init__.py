@@ -43,7 +43,7 @@ with explicit conversions. Randomness comes only from the ``numpy.random.Generat
 :func:`make_turbulence`.
 """
 
-from importlib import import_module
+from ..lazy import lazy_namespace
 
 __all__ = [
     "AXES",
@@ -56,6 +56,7 @@ __all__ = [
     "dryden_psd",
     "low_altitude_scales",
     "make_turbulence",
+    "turbulence_factory",
     "paper_filter",
     "validate",
     "von_karman_filters",
@@ -77,14 +78,8 @@ _HOMES = {
     "discretize": "discretization",
     "Turbulence": "generator",
     "make_turbulence": "generator",
+    "turbulence_factory": "generator",
 }
 
 
-def __getattr__(name):
-    if name in _HOMES:
-        return getattr(import_module(f".{_HOMES[name]}", __name__), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(__all__)
+__getattr__, __dir__ = lazy_namespace(__name__, _HOMES, __all__)

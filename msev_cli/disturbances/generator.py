@@ -13,6 +13,7 @@ then one standard normal per filter state.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Mapping, Sequence
 
@@ -279,3 +280,11 @@ def make_turbulence(section: Mapping | None, T: float, rng: np.random.Generator)
         altitude_range=LOW_ALTITUDE_RANGE,
         high_altitude=section["high_altitude"],
     )
+
+
+def turbulence_factory(section: Mapping, T: float):
+    """For a loop plant: None without turbulence (``kind: none``), else ``factory(rng)`` that
+    makes the :func:`make_turbulence` generator of each case from its own random stream."""
+    if section.get("kind", "none") == "none":
+        return None
+    return functools.partial(make_turbulence, section, T)

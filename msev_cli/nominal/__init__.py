@@ -52,7 +52,7 @@ trust them; :func:`compute_nominal`, the entry point for plain arguments, valida
 See ``docs/nominal.md`` for the tolerances and measured behaviour.
 """
 
-from importlib import import_module
+from ..lazy import lazy_namespace
 
 __all__ = [
     "CACHE_FORMAT",
@@ -79,11 +79,4 @@ _HOMES = {
 }
 
 
-def __getattr__(name):
-    if name in _HOMES:
-        return getattr(import_module(f".{_HOMES[name]}", __name__), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(__all__)
+__getattr__, __dir__ = lazy_namespace(__name__, _HOMES, __all__)

@@ -95,6 +95,18 @@ class NominalResult:
             "evaluations_per_sample": float(np.mean(self.evaluations)),
         }
 
+    def groups(self, input_units):
+        """The datasets of the log's ``/nominal`` group (path -> array or (array, units)); the
+        inputs in ``input_units`` (the plant's)."""
+        return {
+            "nominal/x": (self.x, "SI (state order of eq. 29)"),
+            "nominal/u": (self.u, input_units),
+            "nominal/z_desired": (self.z_desired, "m"),
+            "nominal/deflection": (self.deflection, "m"),
+            "nominal/evaluations": self.evaluations,
+            "nominal/domain_limited": np.asarray(self.domain_limited, dtype=np.float64),
+        }
+
     def attrs(self):
         """Scalar attributes for the log's ``/nominal`` group (``cache_hit`` is the caller's)."""
         return {
@@ -146,6 +158,32 @@ def infeasible_runs(result, infeasible_run):
                     )
                 )
     return sorted(found)
+
+
+def finished_result(x, u, evaluations, domain_limited, trajectory, T, horizon, method, bounds,
+                    failed_step=-1, at_start=False, failure=None):  # fmt: skip
+    """The :class:`NominalResult` of a finished search of eq. (31), on any plant.
+
+    ``x`` (K+1, 12) and ``u`` (K, 3) are the states and inputs found, NaN where none was. When
+    the nominal left the plant's domain (``failed_step`` ≥ 0, explained by ``failure``), the
+    result is ``"failed"``: with ``at_start`` (the trimmed start itself is outside) every state
+    but the first and every input become NaN, otherwise the inputs after the failing sample. The
+    desired Z and the deflection follow from the states (``trajectory.z_nom_state``).
+    """
+    failed = failed_step >= 0
+    if failed and at_start:
+        x[1:] = np.nan
+        u[:] = np.nan
+    elif failed:
+        u[failed_step + 1 :, :] = np.nan
+    z_des = trajectory.z_nom_state(x, np.arange(len(x)) * T)
+    z_des = np.where(np.isfinite(x[:, _st.Z]), z_des, np.nan)
+    return NominalResult(
+        x=x, u=u, z_desired=z_des, deflection=x[:, _st.Z] - z_des, evaluations=evaluations,
+        domain_limited=domain_limited, horizon=horizon, method=method, bounds=tuple(bounds), T=T,
+        status="failed" if failed else "ok", warnings=[failure] if failed else [],
+        failure=failure if failed else None, failure_step=int(failed_step) if failed else None,
+    )  # fmt: skip
 
 
 def check_feasibility(result, infeasible_run, on_infeasible="warn"):

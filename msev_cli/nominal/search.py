@@ -19,7 +19,7 @@ import numpy as np
 from ..plant import integrate as _integrate
 from ..plant import state as _st
 from .kernels import PENALTY, deflection_cost, secant_search, snap_to_bound
-from .result import NominalResult, check_feasibility
+from .result import check_feasibility, finished_result
 from .settings import validate, validate_run
 
 __all__ = [
@@ -486,37 +486,16 @@ def run_search(aircraft, trajectory, T, samples, horizon, cfg, progress=False):
             xs[k + 1] = x_next
             guess = de
             bar.update()
-    status, failure, failure_step, msgs = "ok", None, None, []
+    failure = None
     if fail_k >= 0:
         reason = _integrate.DOMAIN_REASONS.get(int(code), f"domain error code {int(code)}")
-        status, failure_step = "failed", int(fail_k)
         if code0:
             failure = f"the initial (trimmed) state is outside the aircraft's domain: {reason}"
-            xs[1:] = np.nan
-            us[:] = np.nan
         else:
             failure = (
                 f"the nominal state left the aircraft's domain during sample k = {fail_k} "
                 f"(t = {fail_k * T:.1f}–{(fail_k + 1) * T:.1f} s) with δE = "
                 f"{us[fail_k, _st.DE]:+.4f} rad: {reason}"
             )
-            us[fail_k + 1 :, :] = np.nan
-        msgs.append(failure)
-    z_des = trajectory.z_nom_state(xs, np.arange(K + 1) * T)
-    z_des = np.where(np.isfinite(xs[:, _st.Z]), z_des, np.nan)
-    return NominalResult(
-        x=xs,
-        u=us,
-        z_desired=z_des,
-        deflection=xs[:, _st.Z] - z_des,
-        evaluations=evals,
-        domain_limited=limited,
-        horizon=N,
-        method=cfg["method"],
-        bounds=(lo, hi),
-        T=T,
-        status=status,
-        warnings=msgs,
-        failure=failure,
-        failure_step=failure_step,
-    )
+    return finished_result(xs, us, evals, limited, trajectory, T, N, cfg["method"], (lo, hi),
+                           fail_k, bool(code0), failure)  # fmt: skip

@@ -111,15 +111,24 @@ def cache_key(aircraft, trajectory, T, samples, horizon, nominal):
     str
         64 hex digits.
     """
+    code = code_fingerprint(package_sources("nominal"))
+    return search_key(_plant_identity(aircraft, T), trajectory, T, samples, horizon, nominal,
+                      code=code)  # fmt: skip
+
+
+def search_key(plant, trajectory, T, samples, horizon, nominal, **extra):
+    """The content key of a nominal search on any plant: :data:`CACHE_FORMAT`, the plant's
+    identity ``plant``, the trajectory, T, N, K, the optimiser settings of the ``nominal``
+    section, and the ``extra`` entries (the code's fingerprint, the plant kind)."""
     payload = {
         "format": CACHE_FORMAT,
-        "plant": _plant_identity(aircraft, T),
-        "code": code_fingerprint(package_sources("nominal")),
+        "plant": plant,
         "trajectory": plain(trajectory.config),
         "T": repr(T),
         "horizon": horizon,
         "samples": samples,
         "optimiser": plain({k: nominal[k] for k in OPTIMISER_KEYS}),
+        **extra,
     }
     return content_key(payload)
 

@@ -182,16 +182,10 @@ def _prepare(config, progress):
 
 def build(config, progress=False):
     """The :class:`AircraftLoopPlant` of a validated configuration, with its log groups."""
-    from ..disturbances import make_turbulence
+    from ..disturbances import turbulence_factory
 
     ref = prepare(config, progress)
-    disturbance = config["disturbance"]
-    turbulence = None
-    if disturbance.get("kind", "none") != "none":
-
-        def turbulence(rng):
-            return make_turbulence(disturbance, config["T"], rng)
-
+    turbulence = turbulence_factory(config["disturbance"], config["T"])
     plant = AircraftLoopPlant(
         ref["true"], ref["nominal"], config["T"], config["mismatch"]["altitude_offset"], turbulence
     )
@@ -199,12 +193,7 @@ def build(config, progress=False):
     plant.step_memory = ref["open_loop_steps"]
     nominal = ref["nominal"]
     plant.groups = {
-        "nominal/x": (nominal.x, "SI (state order of eq. 29)"),
-        "nominal/u": (nominal.u, "rad"),
-        "nominal/z_desired": (nominal.z_desired, "m"),
-        "nominal/deflection": (nominal.deflection, "m"),
-        "nominal/evaluations": nominal.evaluations,
-        "nominal/domain_limited": np.asarray(nominal.domain_limited, dtype=np.float64),
+        **nominal.groups("rad"),
         "linearization/time_constant": (ref["time_constant"], "s"),
         "prior/theta": (ref["theta_prior"], "1"),
     }

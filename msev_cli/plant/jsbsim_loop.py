@@ -132,16 +132,10 @@ def build(config, progress=False):
     """The :class:`JSBSimLoopPlant` of a validated configuration, with its log groups."""
     from importlib.metadata import version
 
-    from ..disturbances import make_turbulence
+    from ..disturbances import turbulence_factory
 
     ref = prepare(config, progress)
-    disturbance = config["disturbance"]
-    turbulence = None
-    if disturbance.get("kind", "none") != "none":
-
-        def turbulence(rng):
-            return make_turbulence(disturbance, config["T"], rng)
-
+    turbulence = turbulence_factory(config["disturbance"], config["T"])
     truth = config.get("truth")
     plant = JSBSimLoopPlant(
         config["plant"] if truth is None else truth, ref, config["T"], config["mismatch"],
@@ -149,12 +143,7 @@ def build(config, progress=False):
     )  # fmt: skip
     nominal = ref["nominal"]
     plant.groups = {
-        "nominal/x": (nominal.x, "SI (state order of eq. 29)"),
-        "nominal/u": (nominal.u, "1"),
-        "nominal/z_desired": (nominal.z_desired, "m"),
-        "nominal/deflection": (nominal.deflection, "m"),
-        "nominal/evaluations": nominal.evaluations,
-        "nominal/domain_limited": np.asarray(nominal.domain_limited, dtype=np.float64),
+        **nominal.groups("1"),
         "linearization/time_constant": (ref["time_constant"], "s"),
         "linearization/points": ref["points"],
         "prior/theta": (ref["theta_prior"], "1"),

@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..nominal.result import NominalResult, check_feasibility
+from ..nominal.result import check_feasibility, finished_result
 from ..nominal.search import _progress_bar, cost_search
-from ..nominal.store import CACHE_FORMAT, OPTIMISER_KEYS, load_or_compute, plain
+from ..nominal.store import load_or_compute, plain, search_key
 from . import state as st
 from .jsbsim_fdm import DOMAIN_REASONS, Flight
 
@@ -88,29 +88,19 @@ def run_search(section, trajectory, T, samples, horizon, cfg, progress=False):
             xs[k + 1] = flight.state()
             guess = de
             bar.update()
-    status, failure, failure_step, msgs = "ok", None, None, []
+    failure = None
     if fail_k >= 0:
         reason = DOMAIN_REASONS.get(int(code), f"domain error code {int(code)}")
-        status, failure_step = "failed", int(fail_k)
         if code0:
             failure = f"the trimmed {section['aircraft']} is outside plant.domain: {reason}"
-            xs[1:] = np.nan
-            us[:] = np.nan
         else:
             failure = (
                 f"the nominal {section['aircraft']} left plant.domain during sample k = {fail_k} "
                 f"(t = {fail_k * T:.1f}–{(fail_k + 1) * T:.1f} s) with δE = "
                 f"{us[fail_k, st.DE]:+.4f}: {reason}"
             )
-            us[fail_k + 1 :, :] = np.nan
-        msgs.append(failure)
-    z_des = trajectory.z_nom_state(xs, np.arange(K + 1) * T)
-    z_des = np.where(np.isfinite(xs[:, st.Z]), z_des, np.nan)
-    return NominalResult(
-        x=xs, u=us, z_desired=z_des, deflection=xs[:, st.Z] - z_des, evaluations=evals,
-        domain_limited=limited, horizon=N, method=cfg["method"], bounds=(lo, hi), T=T,
-        status=status, warnings=msgs, failure=failure, failure_step=failure_step,
-    )  # fmt: skip
+    return finished_result(xs, us, evals, limited, trajectory, T, N, cfg["method"], (lo, hi),
+                           fail_k, bool(code0), failure)  # fmt: skip
 
 
 def _aircraft_files_hash(section):
@@ -141,19 +131,8 @@ def plant_identity(section):
 def cache_key(section, trajectory, T, samples, horizon, nominal):
     """SHA-256 key of the nominal solution on a JSBSim aircraft: :data:`CACHE_FORMAT`, the plant
     (:func:`plant_identity`), the trajectory, T, N, K and the optimiser settings."""
-    from ..cache import content_key
-
-    payload = {
-        "format": CACHE_FORMAT,
-        "kind": "jsbsim",
-        "plant": plant_identity(section),
-        "trajectory": plain(trajectory.config),
-        "T": repr(T),
-        "horizon": horizon,
-        "samples": samples,
-        "optimiser": plain({k: nominal[k] for k in OPTIMISER_KEYS}),
-    }
-    return content_key(payload)
+    return search_key(plant_identity(section), trajectory, T, samples, horizon, nominal,
+                      kind="jsbsim")  # fmt: skip
 
 
 def load_or_compute_nominal(section, trajectory, T, samples, horizon, nominal, cache_dir,

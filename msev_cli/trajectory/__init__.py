@@ -43,7 +43,7 @@ use :func:`load`, which validates::
     traj = trajectory.Trajectory.from_config(trajectory.validate(section))
 """
 
-from importlib import import_module
+from ..lazy import lazy_namespace
 
 __all__ = ["ALONG", "Trajectory", "load", "load_config", "validate"]
 
@@ -56,11 +56,4 @@ _HOMES = {
 }
 
 
-def __getattr__(name):
-    if name in _HOMES:
-        return getattr(import_module(f".{_HOMES[name]}", __name__), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(__all__)
+__getattr__, __dir__ = lazy_namespace(__name__, _HOMES, __all__)
