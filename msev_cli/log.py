@@ -60,6 +60,32 @@ def _numeric_dataset(f, name, value):
     return h5py.Dataset(dset)
 
 
+_TYPES: dict = {}
+
+
+def _set_attrs(obj, values):
+    """``obj.attrs[key] = _attr_value(value)`` for every item, through h5py's low-level calls for
+    plain numbers, booleans and strings: the same HDF5 types and shapes as ``attrs[...] =``, at
+    a fifth of its cost (a Monte Carlo seed's log has ~65 attributes)."""
+    for key, value in values.items():
+        value = _attr_value(value)
+        data = np.array(value, dtype=h5py.string_dtype()) if isinstance(value, str) else value
+        data = np.asarray(data)
+        kind = data.dtype.kind
+        if kind not in "fiub" and h5py.check_string_dtype(data.dtype) is None:
+            obj.attrs[key] = value
+            continue
+        types = _TYPES.get(data.dtype)
+        if types is None:
+            types = _TYPES[data.dtype] = (h5py.h5t.py_create(data.dtype, logical=True),
+                                          h5py.h5t.py_create(data.dtype))  # fmt: skip
+        attr = h5py.h5a.create(obj.id, key.encode(), types[0], h5py.h5s.create_simple(data.shape))
+        try:
+            attr.write(np.ascontiguousarray(data), mtype=types[1])
+        finally:
+            attr.close()
+
+
 def write_log(path, *, config_yaml, status, datasets, attrs=None, group_attrs=None, error=None):
     """Write a run log atomically: to a temporary file beside ``path``, then rename.
 
@@ -84,14 +110,11 @@ def write_log(path, *, config_yaml, status, datasets, attrs=None, group_attrs=No
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
         with h5py.File(tmp, "w") as f:
-            f.attrs["schema"] = SCHEMA
-            f.attrs["schema_version"] = SCHEMA_VERSION
-            f.attrs["status"] = status
-            f.attrs["msev_version"] = __version__
+            root = {"schema": SCHEMA, "schema_version": SCHEMA_VERSION, "status": status,
+                    "msev_version": __version__}  # fmt: skip
             if error is not None:
-                f.attrs["error"] = str(error)
-            for key, value in (attrs or {}).items():
-                f.attrs[key] = _attr_value(value)
+                root["error"] = str(error)
+            _set_attrs(f, {**root, **(attrs or {})})
             f.create_dataset("config", data=config_yaml, dtype=h5py.string_dtype())
             for name, value in datasets.items():
                 units = None
@@ -102,11 +125,9 @@ def write_log(path, *, config_yaml, status, datasets, attrs=None, group_attrs=No
                 else:
                     ds = _numeric_dataset(f, name, np.asarray(value))
                 if units is not None:
-                    ds.attrs["units"] = units
+                    _set_attrs(ds, {"units": units})
             for name, values in (group_attrs or {}).items():
-                group = f.require_group(name)
-                for key, value in values.items():
-                    group.attrs[key] = _attr_value(value)
+                _set_attrs(f.require_group(name), values)
             f.flush()
         os.replace(tmp, path)
     finally:
@@ -233,6 +254,29 @@ def _read_dataset(f, name):
     return out[()] if out.ndim == 0 else out
 
 
+def _get_attrs(obj) -> dict:
+    """``{k: _plain(v) for k, v in obj.attrs.items()}``, plain attributes through h5py's
+    low-level calls at a third of the cost (a summary of 1000 logs reads ~50 000 of them)."""
+    out = {}
+    for i in range(h5py.h5a.get_num_attrs(obj.id)):
+        attr = h5py.h5a.open(obj.id, index=i)
+        try:
+            name, dtype, shape = attr.name.decode(), attr.dtype, attr.shape
+            if shape is None or dtype.subdtype is not None:  # empty or array-typed: h5py's way
+                out[name] = _plain(obj.attrs[name])
+                continue
+            arr = np.zeros(shape, dtype=dtype)
+            attr.read(arr, mtype=h5py.h5t.py_create(dtype))
+        finally:
+            attr.close()
+        info = h5py.check_string_dtype(dtype)
+        if info is not None and info.length is None:  # variable-length: bytes to str, as h5py
+            arr = np.array([b.decode("utf-8", "surrogateescape") for b in arr.flat],
+                           dtype=dtype).reshape(arr.shape)  # fmt: skip
+        out[name] = _plain(arr[()] if arr.ndim == 0 else arr)
+    return out
+
+
 def read_log(path, *, data=True, config=True) -> RunLog:
     """Read a log; raise :class:`~msev_cli.errors.LogError` if it is not a readable msev log.
 
@@ -242,8 +286,9 @@ def read_log(path, *, data=True, config=True) -> RunLog:
     data : bool or str, default True
         False reads only the root attributes and the configuration (status, error, config): what a
         sweep's failure summary or a resume check needs, without loading every dataset.
-        ``"metrics"`` also reads the ``/metrics`` datasets and every group's attributes (the
-        cases' status and event counts), but no per-step data.
+        ``"metrics"`` also reads the ``/metrics`` datasets and the attributes of ``/cases`` and
+        its groups (the cases' order, status and event counts): what a run's or a sweep's
+        summary prints, without the per-step data or the other groups' attributes.
     config : bool, default True
         False leaves :attr:`RunLog.config` empty: the summary of a sweep of 1000 jobs reads no
         configuration, and parsing each would take it 7 s longer.
@@ -264,7 +309,7 @@ def read_log(path, *, data=True, config=True) -> RunLog:
                 f"{path}: schema_version {version} is newer than this msev reads "
                 f"({SCHEMA_VERSION}); upgrade msev"
             )
-        attrs = {k: _plain(v) for k, v in f.attrs.items()}
+        attrs = _get_attrs(f)
         try:
             text = f["config"][()].decode() if config and "config" in f else "{}"
             parsed = yaml.load(text, Loader=_YAML_LOADER)
@@ -282,10 +327,14 @@ def read_log(path, *, data=True, config=True) -> RunLog:
                 if name == "config" or (data == "metrics" and not name.startswith("metrics/")):
                     return
                 log.data[name] = _read_dataset(f, name)
-                if info.num_attrs and "units" in f[name].attrs:
-                    log.units[name] = _plain(f[name].attrs["units"])
+                if info.num_attrs:
+                    units = _get_attrs(f[name]).get("units")
+                    if units is not None:
+                        log.units[name] = units
             elif info.type == h5py.h5o.TYPE_GROUP and info.num_attrs and name != ".":
-                log.group_attrs[name] = {k: _plain(v) for k, v in f[name].attrs.items()}
+                if data == "metrics" and name.split("/")[0] != "cases":
+                    return
+                log.group_attrs[name] = _get_attrs(f[name])
 
         try:
             h5py.h5o.visit(f.id, visit, info=True)

@@ -71,7 +71,7 @@ def test_a_diverging_seed_fails_alone_and_the_summary_names_it(tmp_path, msev):
     assert proc.returncode == 1
     statuses = [read_log(p, data=False).status for p in seed_logs(tmp_path / "mc")]
     assert statuses == ["failed", "failed", "complete", "complete"]
-    assert "2 job(s) of the sweep failed" in proc.stderr and "seed=3" in proc.stderr
+    assert "2 seed(s) failed" in proc.stderr and "seed=3" in proc.stderr
     assert "max_error" in proc.stderr
     report = msev("report", "mc", "--out", "rep", cwd=tmp_path)
     assert report.returncode == 0, report.stderr

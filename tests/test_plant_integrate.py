@@ -157,6 +157,17 @@ def test_failure_reports_step_and_reason(aerosonde):
         aerosonde.step(0.0, x0, tr.u, T=0.5)
 
 
+def test_a_zero_airspeed_inside_a_step_is_a_domain_failure_not_an_exception(aerosonde):
+    # the air moves with the aircraft: Va = 0, and the right-hand side divides by it (p b / 2Va);
+    # NumPy's error model gives a NaN state, which the domain check reports
+    tr = aerosonde.trim()
+    x0 = tr.x.copy()
+    wind = x0[[st.U, st.V, st.W]].copy()
+    x1 = integrate.step(0.0, x0, tr.u, aerosonde.params, wind, 0.5, aerosonde.n_sub)
+    assert not np.all(np.isfinite(x1))
+    assert integrate.domain_error(x1, aerosonde.params) == integrate.DOMAIN_NAN
+
+
 def test_the_dop853_tableau_is_the_published_one_and_has_order_eight():
     from scipy.integrate._ivp import dop853_coefficients as scipy_table
 

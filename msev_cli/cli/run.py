@@ -83,7 +83,7 @@ def _montecarlo(config, out_dir, progress, overrides, multirun):
     from concurrent.futures.process import BrokenProcessPool
 
     from ..montecarlo import run_seeds
-    from .sweep import print_failures, print_sweep
+    from .sweep import print_sweep, report_failures
 
     key = "hydra.sweep.dir" if multirun else "hydra.run.dir"
     left = f"to run only the seeds left: the same command with {key}=... resume=true"
@@ -106,7 +106,9 @@ def _montecarlo(config, out_dir, progress, overrides, multirun):
     log.info("msev: wrote %d seed log(s) under %s (%d failed)", len(results), out_dir, failed)
     if not multirun:
         print_sweep(out_dir)
-        print_failures(out_dir)
+        # the seeds' own outcomes: no second reading of every log (skipped seeds are complete)
+        report_failures([(path, error) for _, path, status, error in results
+                         if status != "complete"], "seed(s)")  # fmt: skip
         if failed:
             sys.exit(1)
     return "failed" if failed else "complete"

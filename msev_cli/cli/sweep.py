@@ -44,11 +44,16 @@ def print_failures(sweep_dir):
     except MsevError:
         return 0, 0
     failures = sweep_failures(logs)
+    report_failures(failures)
+    return len(logs), len(failures)
+
+
+def report_failures(failures, what="job(s) of the sweep"):
+    """Print ``failures``, (path, error) pairs, on stderr under one line counting them."""
     if failures:
-        print(f"msev: {len(failures)} job(s) of the sweep failed:", file=sys.stderr)
+        print(f"msev: {len(failures)} {what} failed:", file=sys.stderr)
         for path, error in failures:
             print(f"  {path}: {error}", file=sys.stderr)
-    return len(logs), len(failures)
 
 
 class SweepSummary(Callback):

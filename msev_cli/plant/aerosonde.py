@@ -17,9 +17,9 @@ complex-step method.
 """
 
 import numpy as np
-from numba import njit
 
 from ..cache import drop_stale_kernels
+from .jit import plant_kernel
 from .params import (
     AR,
     ATMOSPHERE,
@@ -86,7 +86,7 @@ _ISA_LAPSE = 0.0065
 _ISA_EXPONENT = 9.80665 / (287.05287 * _ISA_LAPSE) - 1.0
 
 
-@njit(cache=True)
+@plant_kernel
 def air_data(u, v, w, wind):
     """Eqs. (26)-(27), as corrected in ERRATA: airspeed, angle of attack and sideslip.
 
@@ -118,7 +118,7 @@ def air_data(u, v, w, wind):
     return ur, vr, wr, va, alpha, beta
 
 
-@njit(cache=True)
+@plant_kernel
 def density(z, params):
     """Air density [kg/m^3] at ``Z`` (down, so the altitude is ``-Z``).
 
@@ -132,7 +132,7 @@ def density(z, params):
     return rho * ((_ISA_T0 + _ISA_LAPSE * z) / t_ref) ** _ISA_EXPONENT
 
 
-@njit(cache=True)
+@plant_kernel
 def propeller(va, delta_t, rho, params):
     """Propeller thrust and torque of the DC-motor model (Beard & McLain, ch. 4).
 
@@ -166,7 +166,7 @@ def propeller(va, delta_t, rho, params):
     return thrust, torque
 
 
-@njit(cache=True)
+@plant_kernel
 def _lift_coefficient(alpha, sa, ca, params):
     """Static lift coefficient with the sigmoid stall blend (Beard & McLain, eq. 4.9).
 
@@ -184,7 +184,7 @@ def _lift_coefficient(alpha, sa, ca, params):
     return (1.0 - sigma) * (params[CL_0] + params[CL_ALPHA] * alpha) + sigma * plate
 
 
-@njit(cache=True)
+@plant_kernel
 def forces_moments(x, delta_a, delta_e, delta_r, params, delta_t, wind):
     """Aerodynamic and propulsive forces and moments in body axes, without gravity.
 

@@ -1,4 +1,4 @@
-"""Compiled right-hand sides, the fixed-step RK4 sample integrator and the domain check.
+"""Compiled right-hand sides, the fixed-step sample integrators and the domain check.
 
 One calling convention, that of python-control's ``updfcn(t, x, u, params)``: every right-hand
 side, step and Jacobian of the plant takes ``(t, x, u, params, ...)``, and the further arguments
@@ -19,18 +19,18 @@ Public, callable from other numba code:
   rule, the lateral inner loop and the saturation closed.
 - :func:`applied_inputs` ``(x, u_cmd, params, wind)``: the surfaces and throttle those apply.
 
-All are ``@njit(cache=True)``: the compiled code is stored in ``__pycache__`` and reused by
-later runs.
+All are compiled by :data:`~msev_cli.plant.jit.plant_kernel`: the compiled code is stored in
+``__pycache__`` and reused by later runs.
 """
 
 import numpy as np
-from numba import njit
 
 from ..cache import drop_stale_kernels
 from .aerosonde import forces_moments
 from .dop853_tableau import A as _DOP_A
 from .dop853_tableau import B as _DOP_B
 from .dop853_tableau import C as _DOP_C
+from .jit import plant_kernel
 from .params import (
     AIRSPEED_REF,
     INTEGRATOR,
@@ -100,7 +100,7 @@ DOMAIN_REASONS = {
 """Reason of each non-zero code returned by :func:`domain_error`."""
 
 
-@njit(cache=True)
+@plant_kernel
 def mass_properties(t, params):
     """Mass and inertias at time ``t``: the mass schedule.
 
@@ -120,7 +120,7 @@ def mass_properties(t, params):
     return m, k * params[JX], k * params[JY], k * params[JZ], k * params[JXZ]
 
 
-@njit(cache=True)
+@plant_kernel
 def _airframe_derivatives(t, x, delta_a, delta_e, delta_r, params, delta_t, wind, out):
     """:func:`airframe_derivatives` with ``u`` given as its three deflections (no array to
     allocate in the hot loop of :func:`closed_derivatives`)."""
@@ -129,7 +129,7 @@ def _airframe_derivatives(t, x, delta_a, delta_e, delta_r, params, delta_t, wind
     return rigid_body_derivatives(x, fx, fy, fz, l, m, n, mass, jx, jy, jz, jxz, params[G], out)
 
 
-@njit(cache=True)
+@plant_kernel
 def airframe_derivatives(t, x, u, params, throttle, wind, out):
     """Eq. (28): ``x' = f(t, x, u)`` of the bare airframe, forces of :mod:`.aerosonde`.
 
@@ -163,7 +163,7 @@ def airframe_derivatives(t, x, u, params, throttle, wind, out):
     return _airframe_derivatives(t, x, u[DA], u[DE], u[DR], params, throttle, wind, out)
 
 
-@njit(cache=True)
+@plant_kernel
 def _clip(value, bound):
     if value > bound:
         return bound
@@ -172,14 +172,14 @@ def _clip(value, bound):
     return value
 
 
-@njit(cache=True)
+@plant_kernel
 def ground_track_rate(x):
     """``dY/dt``, the east component of the ground velocity [m/s] (eq. 24, via
     :func:`~msev_cli.plant.rigid_body.ground_velocity`)."""
     return ground_velocity(x)[1]
 
 
-@njit(cache=True)
+@plant_kernel
 def lateral_loop(x, params):
     """Lateral inner loop: wing leveller with track hold on the aileron, yaw damper on the rudder.
 
@@ -202,7 +202,7 @@ def lateral_loop(x, params):
     return da, dr
 
 
-@njit(cache=True)
+@plant_kernel
 def thrust_rule(x, params, wind):
     """Throttle of the thrust rule, limited to ``[throttle_min, throttle_max]``.
 
@@ -223,7 +223,7 @@ def thrust_rule(x, params, wind):
     return dt
 
 
-@njit(cache=True)
+@plant_kernel
 def applied_inputs(x, u_cmd, params, wind):
     """Surfaces and throttle actually applied for the commands ``u_cmd`` (time-invariant: no
     ``t``).
@@ -252,7 +252,7 @@ def applied_inputs(x, u_cmd, params, wind):
     return da, de, dr, thrust_rule(x, params, wind)
 
 
-@njit(cache=True)
+@plant_kernel
 def closed_derivatives(t, x, u_cmd, params, wind, out):
     """``x' = f(t, x, u_cmd)`` with the thrust rule, the lateral inner loop and the saturation
     closed: :func:`airframe_derivatives` of :func:`applied_inputs`.
@@ -280,7 +280,7 @@ def closed_derivatives(t, x, u_cmd, params, wind, out):
     return _airframe_derivatives(t, x, da, de, dr, params, dt, wind, out)
 
 
-@njit(cache=True)
+@plant_kernel
 def step(t, x, u_cmd, params, wind, T, n_sub):
     """Integrate :func:`closed_derivatives` over one sampling period ``T`` in ``n_sub`` fixed
     steps of the plant's integrator (``plant.integrator``).
@@ -319,7 +319,7 @@ def step(t, x, u_cmd, params, wind, T, n_sub):
     return _rk4(t, x, u_cmd, params, wind, T, n_sub)
 
 
-@njit(cache=True)
+@plant_kernel
 def _rk4(t, x, u_cmd, params, wind, T, n_sub):
     """``n_sub`` classical RK4 steps of :func:`closed_derivatives` over ``T``."""
     h = T / n_sub
@@ -346,33 +346,41 @@ def _rk4(t, x, u_cmd, params, wind, T, n_sub):
     return xs
 
 
-@njit(cache=True)
+@plant_kernel
 def _dop853(t, x, u_cmd, params, wind, T, n_sub):
     """``n_sub`` fixed steps of the eighth-order Dormand-Prince method of
     :func:`closed_derivatives` over ``T``: x ← x + h Σ bᵢkᵢ, kᵢ = f(t + cᵢh, x + h Σⱼ aᵢⱼkⱼ)."""
     h = T / n_sub
     stages = _DOP_C.size
     xs = x.copy()
-    tmp = np.empty(N_STATES)
+    acc = np.empty(N_STATES)
     k = np.empty((stages, N_STATES))
     for i in range(n_sub):
         ti = t + i * h
         for s in range(stages):
+            # every component's sum runs over r in order (bitwise the textbook loop), row by
+            # contiguous row of k, skipping the zero coefficients
+            acc[:] = 0.0
+            for r in range(s):
+                a = _DOP_A[s, r]
+                if a != 0.0:
+                    for j in range(N_STATES):
+                        acc[j] += a * k[r, j]
             for j in range(N_STATES):
-                acc = 0.0
-                for r in range(s):
-                    acc += _DOP_A[s, r] * k[r, j]
-                tmp[j] = xs[j] + h * acc
-            closed_derivatives(ti + _DOP_C[s] * h, tmp, u_cmd, params, wind, k[s])
+                acc[j] = xs[j] + h * acc[j]
+            closed_derivatives(ti + _DOP_C[s] * h, acc, u_cmd, params, wind, k[s])
+        acc[:] = 0.0
+        for s in range(stages):
+            b = _DOP_B[s]
+            if b != 0.0:
+                for j in range(N_STATES):
+                    acc[j] += b * k[s, j]
         for j in range(N_STATES):
-            acc = 0.0
-            for s in range(stages):
-                acc += _DOP_B[s] * k[s, j]
-            xs[j] += h * acc
+            xs[j] += h * acc[j]
     return xs
 
 
-@njit(cache=True)
+@plant_kernel
 def domain_error(x, params):
     """Domain check of a state: 0 inside the model's domain, else a code of ``DOMAIN_REASONS``.
 
@@ -395,7 +403,7 @@ def domain_error(x, params):
     return DOMAIN_OK
 
 
-@njit(cache=True)
+@plant_kernel
 def simulate_samples(t0, x0, u_seq, params, wind_seq, T, n_sub, out):
     """``K = len(u_seq)`` samples of :func:`step` with a domain check at every sample.
 
@@ -436,7 +444,7 @@ def simulate_samples(t0, x0, u_seq, params, wind_seq, T, n_sub, out):
     return -1, 0
 
 
-@njit(cache=True)
+@plant_kernel
 def _same_bits(a, b):
     """Whether two float arrays hold bitwise the same numbers (-0.0 and 0.0 differ)."""
     ai, bi = a.view(np.int64), b.view(np.int64)
@@ -446,7 +454,7 @@ def _same_bits(a, b):
     return True
 
 
-@njit(cache=True)
+@plant_kernel
 def loop_step(k, du, x, u, nominal_u, saturated, params, wind, T, n_sub, remember, memory, known,
               failed):  # fmt: skip
     """Sample k of the aircraft in the loop of Fig. 1, in place (compiled: the loop runs it at

@@ -17,10 +17,10 @@ both are explicit functions of the state, so their Jacobians are exact too.
 
 import numpy as np
 import scipy.linalg
-from numba import njit
 
 from ..cache import drop_stale_kernels
 from .integrate import airframe_derivatives, applied_inputs, ground_track_rate, lateral_loop
+from .jit import plant_kernel
 from .params import (
     AIRSPEED_REF,
     K_AIRSPEED,
@@ -45,7 +45,7 @@ __all__ = ["airframe_jacobians", "closed_loop_jacobians", "discretize"]
 _H = 1e-30
 
 
-@njit(cache=True)
+@plant_kernel
 def _complex_step(t, x, u4, params, wind, h, jac):
     """Fill ``jac`` (12 x 16) with df/d[x, delta_a, delta_e, delta_r, delta_t], where
     ``u4 = [delta_a, delta_e, delta_r, delta_t]``."""

@@ -10,15 +10,15 @@ linearisation in :mod:`msev_cli.plant.linearize` can call them.
 """
 
 import numpy as np
-from numba import njit
 
 from ..cache import drop_stale_kernels
+from .jit import plant_kernel
 from .state import PHI, PSI, THETA, P, Q, R, U, V, W, X, Y, Z
 
 __all__ = ["ground_velocity", "inertia_coefficients", "navigation", "rigid_body_derivatives"]
 
 
-@njit(cache=True)
+@plant_kernel
 def inertia_coefficients(jx, jy, jz, jxz):
     """Coefficients c1..c9 of the moment equations with full inertia coupling (ERRATA).
 
@@ -44,7 +44,7 @@ def inertia_coefficients(jx, jy, jz, jxz):
     return c1, c2, c3, c4, c5, c6, c7, c8, c9
 
 
-@njit(cache=True)
+@plant_kernel
 def navigation(u, v, w, cph, sph, cth, sth, cps, sps):
     """Eqs. (23)-(25), as corrected in ERRATA: the ground velocity (dX/dt, dY/dt, dZ/dt) in NED.
 
@@ -64,7 +64,7 @@ def navigation(u, v, w, cph, sph, cth, sth, cps, sps):
     return xdot, ydot, zdot
 
 
-@njit(cache=True)
+@plant_kernel
 def ground_velocity(x):
     """:func:`navigation` at the state ``x``: (dX/dt, dY/dt, dZ/dt) [m/s]."""
     return navigation(
@@ -74,7 +74,7 @@ def ground_velocity(x):
     )  # fmt: skip
 
 
-@njit(cache=True)
+@plant_kernel
 def rigid_body_derivatives(x, fx, fy, fz, l, m, n, mass, jx, jy, jz, jxz, g, out):
     """Eqs. (14)-(25), as corrected in ERRATA: state derivative of the flat-Earth rigid body.
 
