@@ -22,6 +22,10 @@ class ConfigError(MsevError, ValueError):
         self.key, self.value, self.rule = key, value, rule
         super().__init__(f"invalid config: {key}={value!r}: {rule}")
 
+    def __reduce__(self):
+        # picklable, so that a worker process can send it back (a parallel msev tune's trial)
+        return type(self), (self.key, self.value, self.rule)
+
 
 class LogError(MsevError):
     """A file is not a readable msev log (missing, corrupt, foreign or too new)."""

@@ -115,3 +115,14 @@ def test_every_config_directory_is_a_package_of_the_wheel(repo_root):
         if any(folder.glob("*.yaml")):
             assert data.get(name) == ["*.yaml"], name
     assert project["project"]["license"] == "MIT"  # an SPDX string, not a deprecated table
+
+
+def test_a_config_error_survives_pickling_whole():
+    # a worker process (a parallel msev tune's trial) sends it back to its parent
+    import pickle
+
+    from msev_cli.errors import ConfigError
+
+    error = pickle.loads(pickle.dumps(ConfigError("model.order", 0, "must be an integer >= 1")))
+    assert (error.key, error.value, error.rule) == ("model.order", 0, "must be an integer >= 1")
+    assert str(error) == "invalid config: model.order=0: must be an integer >= 1"

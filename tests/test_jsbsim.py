@@ -220,6 +220,20 @@ def test_an_unknown_aircraft_is_refused_listing_the_shipped_presets(compose):
     assert own["plant"]["aircraft"] == "c172r" and own["trajectory"]["name"] == "c172x"
 
 
+def test_a_validated_config_validates_to_itself_and_takes_the_presets_guard(compose):
+    # msev tune validates every trial's config again: a validated JSBSim config must survive it
+    from msev_cli.schema import validate
+
+    guards = {}
+    for aircraft in ("c172x", "f16", "737"):
+        cfg = compose("plant=jsbsim", f"plant.aircraft={aircraft}")
+        assert validate(cfg) == cfg
+        guards[aircraft] = cfg["max_error"]
+    # the divergence guard is each preset's (the jets' open loops drift by 1.5-2.3 km)
+    assert guards == {"c172x": 1000.0, "f16": 5000.0, "737": 3500.0}
+    assert compose("plant=jsbsim", "plant.aircraft=f16", "max_error=700")["max_error"] == 700.0
+
+
 def test_validation_loads_neither_jsbsim_numba_nor_scipy():
     code = ("import sys\nfrom tests.conftest import config\n"
             "for a in ('c172x', 'f16', '737'):\n"

@@ -61,12 +61,14 @@ plant:
         airspeed: 45.0         # m/s true airspeed: the trim point
         altitude0: 300.0       # m
         samples: 1200
-      controller:
-        W: 0.01216
+      max_error: 1000.0   # m: 22 s at 45 m/s
+      controller:   # msev tune adaptive fixed, 20 trials on seeds 0-2 (docs/aircraft.md)
+        W: 0.01216   # the untuned start stayed the best of 20 trials
         S: 5.166
-        U: 2840
+        U: 2840.0
         du_max: 0.05
-        case_overrides: {}
+        case_overrides:
+          fixed: {du_max: 0.084, W: 1.983, U: 8.57, S: 0.5454}
     # --- General Dynamics F-16 (f16): fly-by-wire, elevator-cmd-norm is the pilot's pitch
     # command to its g/pitch-rate law. Trims at 200 m/s and 3000 m (throttle 0.36).
     f16:
@@ -90,12 +92,14 @@ plant:
         airspeed: 200.0
         altitude0: 3000.0
         samples: 1200
-      controller:
-        W: 0.01216
-        S: 5.166
-        U: 2840
-        du_max: 0.05
-        case_overrides: {}
+      max_error: 5000.0   # m: 25 s at 200 m/s; the open loop drifts up to 2285 m
+      controller:   # msev tune adaptive fixed, 20 trials on seeds 0-2 (docs/aircraft.md)
+        W: 0.007265
+        S: 0.7971
+        U: 92.37
+        du_max: 0.02861
+        case_overrides:
+          fixed: {du_max: 0.01771, W: 0.2952, U: 1.332, S: 0.2559}
     # --- Boeing 737 (737), twin jet. Trims at 150 m/s and 3000 m (throttle 0.69); a steady
     # 4 deg climb trims at throttle 0.87.
     "737":
@@ -119,12 +123,18 @@ plant:
         airspeed: 150.0
         altitude0: 3000.0
         samples: 1200
-      controller:
-        W: 0.01216
-        S: 5.166
-        U: 2840
-        du_max: 0.05
-        case_overrides: {}
+      max_error: 3500.0   # m: 23 s at 150 m/s; the open loop drifts up to 1543 m
+      controller:   # msev tune adaptive fixed, 20 trials on seeds 0-2 (docs/aircraft.md)
+        W: 0.7756
+        S: 3.961
+        U: 366.0
+        du_max: 0.1553
+        case_overrides:
+          fixed: {du_max: 0.2018, W: 1.018, U: 6661.0, S: 39.15}
+
+# The divergence guard is the preset's: about 22-25 s of flight at its trim airspeed, so that the
+# open loop of a jet, which drifts by 1.5-2.3 km over its 10 minutes, is not stopped as diverged.
+max_error: ${oc.select:'plant.presets.${plant.preset}.max_error',1000.0}
 
 # The trajectory and the nominal bounds are the preset's (null: filled in by the plant kind).
 trajectory: {name: null, kind: null, along: null, waypoints: null, airspeed: null, altitude0: null, samples: null}

@@ -25,8 +25,8 @@ def _value(log, case, name):
 
 
 def _unit(log):
-    kind = log.plant_kind
-    return ("m", "rad") if kind in ("aircraft", "jsbsim") else ("", "")
+    """The output's and the correction's units: JSBSim's elevator command is normalised."""
+    return {"aircraft": ("m", "rad"), "jsbsim": ("m", "")}.get(log.plant_kind, ("", ""))
 
 
 def _num(value, digits=4):

@@ -49,8 +49,9 @@ KEYS = {
     "linearization": ("stride",),
 }
 
-#: What a preset holds besides plant keys: the sections it gives to their owners.
-PRESET_SECTIONS = ("trajectory", "controller")
+#: What a preset holds besides plant keys: the sections and top-level keys it gives to their
+#: owners (conf/plant/jsbsim.yaml and conf/controller/jsbsim.yaml select them).
+PRESET_SECTIONS = ("trajectory", "controller", "max_error")
 
 #: ``mismatch`` keys of a JSBSim truth (docs/config.md).
 MISMATCH_KEYS = ("mass_scale", "mass_rate", "altitude_offset", "point_mass_offset", "fuel_burn")
@@ -86,7 +87,13 @@ def _merge(base, over):
 
 
 def resolve_preset(section, key="plant"):
-    """The preset a section selects: ``(name, preset)``; ConfigError listing the presets."""
+    """The preset a section selects: ``(name, preset)``; ConfigError listing the presets.
+
+    A section without ``presets`` is one that :func:`validate_plant` returned, with every value
+    filled in: its preset is empty, so that validating a validated configuration again (what
+    ``msev tune`` does for every trial) gives it back unchanged."""
+    if "presets" not in section:
+        return str(section.get("preset") or section.get("aircraft")), {}
     presets = section.get("presets") or {}
     if not isinstance(presets, Mapping):
         raise ConfigError(f"{key}.presets", presets, "must be a mapping of preset name -> values")
