@@ -66,7 +66,7 @@ _TYPES: dict = {}
 def _set_attrs(obj, values):
     """``obj.attrs[key] = _attr_value(value)`` for every item, through h5py's low-level calls for
     plain numbers, booleans and strings: the same HDF5 types and shapes as ``attrs[...] =``, at
-    a fifth of its cost (a Monte Carlo seed's log has ~65 attributes)."""
+    47 µs an attribute against its 125 (a Monte Carlo seed's log has ~65 attributes)."""
     for key, value in values.items():
         value = _attr_value(value)
         data = np.array(value, dtype=h5py.string_dtype()) if isinstance(value, str) else value
@@ -254,29 +254,6 @@ def _read_dataset(f, name):
     return out[()] if out.ndim == 0 else out
 
 
-def _get_attrs(obj) -> dict:
-    """``{k: _plain(v) for k, v in obj.attrs.items()}``, plain attributes through h5py's
-    low-level calls at a third of the cost (a summary of 1000 logs reads ~50 000 of them)."""
-    out = {}
-    for i in range(h5py.h5a.get_num_attrs(obj.id)):
-        attr = h5py.h5a.open(obj.id, index=i)
-        try:
-            name, dtype, shape = attr.name.decode(), attr.dtype, attr.shape
-            if shape is None or dtype.subdtype is not None:  # empty or array-typed: h5py's way
-                out[name] = _plain(obj.attrs[name])
-                continue
-            arr = np.zeros(shape, dtype=dtype)
-            attr.read(arr, mtype=h5py.h5t.py_create(dtype))
-        finally:
-            attr.close()
-        info = h5py.check_string_dtype(dtype)
-        if info is not None and info.length is None:  # variable-length: bytes to str, as h5py
-            arr = np.array([b.decode("utf-8", "surrogateescape") for b in arr.flat],
-                           dtype=dtype).reshape(arr.shape)  # fmt: skip
-        out[name] = _plain(arr[()] if arr.ndim == 0 else arr)
-    return out
-
-
 def read_log(path, *, data=True, config=True) -> RunLog:
     """Read a log; raise :class:`~msev_cli.errors.LogError` if it is not a readable msev log.
 
@@ -309,7 +286,7 @@ def read_log(path, *, data=True, config=True) -> RunLog:
                 f"{path}: schema_version {version} is newer than this msev reads "
                 f"({SCHEMA_VERSION}); upgrade msev"
             )
-        attrs = _get_attrs(f)
+        attrs = {k: _plain(v) for k, v in f.attrs.items()}
         try:
             text = f["config"][()].decode() if config and "config" in f else "{}"
             parsed = yaml.load(text, Loader=_YAML_LOADER)
@@ -327,14 +304,12 @@ def read_log(path, *, data=True, config=True) -> RunLog:
                 if name == "config" or (data == "metrics" and not name.startswith("metrics/")):
                     return
                 log.data[name] = _read_dataset(f, name)
-                if info.num_attrs:
-                    units = _get_attrs(f[name]).get("units")
-                    if units is not None:
-                        log.units[name] = units
+                if info.num_attrs and "units" in f[name].attrs:
+                    log.units[name] = _plain(f[name].attrs["units"])
             elif info.type == h5py.h5o.TYPE_GROUP and info.num_attrs and name != ".":
                 if data == "metrics" and name.split("/")[0] != "cases":
                     return
-                log.group_attrs[name] = _get_attrs(f[name])
+                log.group_attrs[name] = {k: _plain(v) for k, v in f[name].attrs.items()}
 
         try:
             h5py.h5o.visit(f.id, visit, info=True)
