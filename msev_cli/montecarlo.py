@@ -62,11 +62,12 @@ def _seed_overrides(overrides, seed):
 
 
 def _run_one(config, seed, out_dir, overrides):
-    from .simulate import execute
+    from .simulate import execute_cases
 
-    path, status, error = execute(seed_config(config, seed), seed_dir(out_dir, seed), False,
-                                  _seed_overrides(overrides, seed), compiled=True)  # fmt: skip
-    return seed, str(path), status, error
+    path, status, error, cases = execute_cases(seed_config(config, seed), seed_dir(out_dir, seed),
+                                               False, _seed_overrides(overrides, seed),
+                                               compiled=True)  # fmt: skip
+    return seed, str(path), status, error, cases
 
 
 def _run_chunk(config, seeds, out_dir, overrides):
@@ -97,9 +98,10 @@ def run_seeds(config, out_dir, *, overrides=(), jobs=None, progress=False):
 
     Returns
     -------
-    list of (seed, path, status, error)
-        One entry per seed run, in seed order; with ``resume`` true, the seeds that already have
-        a complete log of their configuration are skipped and left out.
+    list of (seed, path, status, error, cases)
+        One entry per seed run, in seed order (``cases``: the case name -> ``(status, RMS
+        tracking error)``, as the log has them); with ``resume`` true, the seeds that already
+        have a complete log of their configuration are skipped and left out.
 
     Raises
     ------

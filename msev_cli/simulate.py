@@ -299,6 +299,14 @@ def execute(config, out_dir, progress=False, overrides=(), compiled=False):
     Any exception during the run is caught and written into a failed log with its message, so
     that nothing is lost and a sweep can go on.
     """
+    return execute_cases(config, out_dir, progress, overrides, compiled)[:3]
+
+
+def execute_cases(config, out_dir, progress=False, overrides=(), compiled=False):
+    """:func:`execute`, and what the log says of each case: ``(path, status, error, cases)``
+    with ``cases`` the case name -> ``(status, RMS tracking error)``, in the order run (empty
+    when the run raised). A Monte Carlo run tabulates its seeds from these, without reading the
+    logs back."""
     path = Path(out_dir) / runlog.LOG_NAME
     try:
         result = run(config, progress=progress, compiled=compiled)
@@ -306,9 +314,11 @@ def execute(config, out_dir, progress=False, overrides=(), compiled=False):
         error = f"{type(exc).__name__}: {exc}"
         datasets = {"traceback": traceback.format_exc()}
         runlog.write_failed_log(path, config, error, overrides=overrides, datasets=datasets)
-        return path, "failed", error
+        return path, "failed", error, {}
     error = write_run_log(result, path, overrides)
-    return path, result.status, error
+    cases = {c.name: (c.status, float(c.metrics.get("rms_tracking_error", float("nan"))))
+             for c in result.cases}  # fmt: skip
+    return path, result.status, error, cases
 
 
 def write_run_log(result: RunResult, path, overrides=()):

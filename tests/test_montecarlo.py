@@ -73,6 +73,12 @@ def test_a_diverging_seed_fails_alone_and_the_summary_names_it(tmp_path, msev):
     assert statuses == ["failed", "failed", "complete", "complete"]
     assert "2 seed(s) failed" in proc.stderr and "seed=3" in proc.stderr
     assert "max_error" in proc.stderr
+    # the table, made from the seeds' outcomes, is the one that the logs give a sweep's summary
+    from msev_cli.cli.summary import sweep_summary
+    from msev_cli.log import find_logs
+
+    table = sweep_summary(find_logs(tmp_path / "mc"), root=tmp_path / "mc")
+    assert "failed:" in table and table in proc.stdout
     report = msev("report", "mc", "--out", "rep", cwd=tmp_path)
     assert report.returncode == 0, report.stderr
     assert "failed" in report.stdout and "complete" in report.stdout

@@ -82,7 +82,8 @@ def _montecarlo(config, out_dir, progress, overrides, multirun):
     after a sweep (a sweep prints its own)."""
     from concurrent.futures.process import BrokenProcessPool
 
-    from ..montecarlo import run_seeds
+    from ..montecarlo import run_seeds, seed_dir
+    from .summary import JobRow, format_sweep
     from .sweep import print_sweep, report_failures
 
     key = "hydra.sweep.dir" if multirun else "hydra.run.dir"
@@ -99,15 +100,21 @@ def _montecarlo(config, out_dir, progress, overrides, multirun):
         if not multirun:
             sys.exit(1)
         return "failed"
-    failed = sum(status != "complete" for *_, status, _ in results)
+    failed = sum(status != "complete" for _, _, status, _, _ in results)
     skipped = config["montecarlo"]["seeds"] - len(results)
     if skipped:
         log.info("msev: skipped %d seed(s): complete logs of their config exist", skipped)
     log.info("msev: wrote %d seed log(s) under %s (%d failed)", len(results), out_dir, failed)
     if not multirun:
-        print_sweep(out_dir)
-        # the seeds' own outcomes: no second reading of every log (skipped seeds are complete)
-        report_failures([(path, error) for _, path, status, error in results
+        # the seeds' own outcomes, without reading 1000 logs back (6 s); the logs of skipped
+        # seeds are read, and are complete
+        if skipped:
+            print_sweep(out_dir)
+        else:
+            rows = [JobRow(seed_dir(".", seed).name, status == "complete", error or "", cases)
+                    for seed, _, status, error, cases in results]  # fmt: skip
+            print(format_sweep(rows), flush=True)
+        report_failures([(path, error) for _, path, status, error, _ in results
                          if status != "complete"], "seed(s)")  # fmt: skip
         if failed:
             sys.exit(1)

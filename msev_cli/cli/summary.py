@@ -9,11 +9,13 @@ columns; the full numbers are in the logs and in ``msev report``. It is printed 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..errors import MsevError
 
-__all__ = ["JOB_LINES", "run_summary", "sweep_summary"]
+__all__ = ["JOB_LINES", "JobRow", "format_sweep", "run_summary", "sweep_summary"]
 
 #: A sweep of more jobs than this is summarised per case instead of per job.
 JOB_LINES = 20
@@ -60,45 +62,60 @@ def sweep_summary(paths, root=None):
     """The summary of the logs ``paths`` of a sweep (``root``: their common directory)."""
     from ..log import read_logs
 
-    logs, unreadable = [], []
+    rows, unreadable = [], []
     for entry in read_logs(paths, data="metrics", config=False):
         if isinstance(entry, MsevError):
             unreadable.append(str(entry))
-        else:
-            logs.append(entry)
-    if not logs:
+            continue
+        parent = entry.path.parent
+        label = str(parent.relative_to(root)) if root is not None else parent.name
+        cases = {c: (entry.group_attrs.get(f"cases/{c}", {}).get("status"),
+                     _value(entry, c, "rms_tracking_error")) for c in entry.cases}  # fmt: skip
+        rows.append(JobRow(label, entry.complete, entry.attrs.get("error", ""), cases))
+    return format_sweep(rows, unreadable)
+
+
+@dataclass
+class JobRow:
+    """What a sweep's summary shows of one job: its ``label``, whether it is ``complete``, its
+    ``error`` and, per case in the order run, ``(status, RMS tracking error)``."""
+
+    label: str
+    complete: bool
+    error: str
+    cases: dict
+
+
+def format_sweep(rows, unreadable=()):
+    """The summary's text: a line per job of ``rows`` (:class:`JobRow`) up to :data:`JOB_LINES`
+    jobs, else per case the mean, smallest and largest RMS tracking error; then a line per
+    ``unreadable`` log."""
+    if not rows:
         return "no readable log"
-
-    def label(log):
-        parent = log.path.parent
-        return str(parent.relative_to(root)) if root is not None else parent.name
-
     cases = []
-    for log in logs:
-        cases += [c for c in log.cases if c not in cases]
+    for row in rows:
+        cases += [c for c in row.cases if c not in cases]
     lines = []
-    if len(logs) <= JOB_LINES:
-        width = max(len(label(log)) for log in logs)
+    if len(rows) <= JOB_LINES:
+        width = max(len(row.label) for row in rows)
         lines.append(f"{'job':<{width}}  RMS tracking error per case")
-        for log in logs:
-            values = "  ".join(f"{c} {_num(_value(log, c, 'rms_tracking_error'))}"
-                               for c in log.cases)  # fmt: skip
-            lines.append(f"{label(log):<{width}}  {values}"[:100] if log.complete else
-                         f"{label(log):<{width}}  failed: {log.attrs.get('error', '')}"[:100])  # fmt: skip
+        for row in rows:
+            values = "  ".join(f"{c} {_num(rms)}" for c, (_, rms) in row.cases.items())
+            lines.append(f"{row.label:<{width}}  {values}"[:100] if row.complete else
+                         f"{row.label:<{width}}  failed: {row.error}"[:100])  # fmt: skip
     else:
         lines.append(
-            f"{len(logs)} jobs; RMS tracking error per case over the jobs that completed it:"
+            f"{len(rows)} jobs; RMS tracking error per case over the jobs that completed it:"
         )
         lines.append(f"{'case':<11} {'jobs':>5} {'failed':>7} {'mean':>10} {'smallest':>10} "
                      f"{'largest':>10}")  # fmt: skip
         for case in cases:
-            rows = [log for log in logs if case in log.cases]
-            ok = [log for log in rows
-                  if log.group_attrs.get(f"cases/{case}", {}).get("status") == "complete"]  # fmt: skip
-            values = np.array([_value(log, case, "rms_tracking_error") for log in ok])
+            ran = [row.cases[case] for row in rows if case in row.cases]
+            values = np.array([rms for status, rms in ran if status == "complete"], dtype=float)
+            failed = sum(status != "complete" for status, _ in ran)
             values = values[np.isfinite(values)]
             stats = (values.mean(), values.min(), values.max()) if values.size else (np.nan,) * 3
-            lines.append(f"{case:<11} {len(rows):>5} {len(rows) - len(ok):>7} "
+            lines.append(f"{case:<11} {len(ran):>5} {failed:>7} "
                          + " ".join(f"{_num(v):>10}" for v in stats))  # fmt: skip
     lines += [f"unreadable: {text}"[:100] for text in unreadable]
     return "\n".join(lines)
