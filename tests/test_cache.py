@@ -63,7 +63,9 @@ def test_a_kernel_depends_on_its_own_package_and_the_packages_it_calls():
 def test_every_module_with_cached_kernels_is_guarded():
     # every module that defines a cached kernel is in a package of KERNEL_PACKAGES, calls the
     # guard at import, and so do the packages whose kernels its kernels call
-    kernels = {p for p in PKG.rglob("*.py") if "cache=True)" in p.read_text()}
+    # (the plant's kernels are compiled by the decorator of msev_cli/plant/jit.py)
+    kernels = {p for p in PKG.rglob("*.py")
+               if "cache=True)" in p.read_text() or "@plant_kernel" in p.read_text()}  # fmt: skip
     assert kernels >= {PKG / "nominal" / "kernels.py", PKG / "trajectory" / "path.py",
                        PKG / "plant" / "integrate.py"}  # fmt: skip
     for path in kernels:
