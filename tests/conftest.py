@@ -16,6 +16,25 @@ REPO = Path(__file__).resolve().parents[1]
 MSEV = [sys.executable, "-m", "msev_cli"]
 
 
+#: The environment of a process that a test interrupts: faulthandler on, so that one that does
+#: not stop can be made to print where it is (SIGABRT).
+TRACEABLE = {**os.environ, "PYTHONFAULTHANDLER": "1"}
+
+
+def interrupt(proc, timeout):
+    """Send SIGINT to ``proc`` (started with ``env=TRACEABLE``) and wait up to ``timeout`` s;
+    return its stderr. If it has not stopped, fail with the tracebacks of its threads."""
+    import signal
+
+    proc.send_signal(signal.SIGINT)
+    try:
+        return proc.communicate(timeout=timeout)[1]
+    except subprocess.TimeoutExpired:
+        proc.send_signal(signal.SIGABRT)
+        err = proc.communicate(timeout=30)[1]
+        pytest.fail(f"still running {timeout} s after SIGINT; its threads:\n{err[-6000:]}")
+
+
 def config(*overrides):
     """A composed and validated configuration (plain dict) for ``overrides``."""
     return validate(compose_config(list(overrides)))

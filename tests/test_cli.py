@@ -166,20 +166,20 @@ def test_the_memory_estimate_is_the_size_of_the_arrays_held(compose):
 
 
 def test_ctrl_c_stops_a_long_run_within_a_second(tmp_path):
-    import signal
     import subprocess
     import sys
     import time
 
+    from tests.conftest import TRACEABLE, interrupt
+
     args = [sys.executable, "-m", "msev_cli", "run", "plant=armax", "samples=200000",
             "progress=false", "hydra.run.dir=long"]  # fmt: skip
     proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)  # fmt: skip
+                            text=True, env=TRACEABLE)  # fmt: skip
     time.sleep(8)  # imports, then well into the loop
     assert proc.poll() is None, "the run ended before the interrupt"
-    proc.send_signal(signal.SIGINT)
     start = time.perf_counter()
-    _, err = proc.communicate(timeout=30)
+    err = interrupt(proc, 30)
     assert time.perf_counter() - start < 1.0
     assert proc.returncode == 130 and err.strip().endswith("msev: interrupted")
 

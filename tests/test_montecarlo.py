@@ -1,6 +1,5 @@
 """Monte Carlo mode (issue 15): many seeds in one job, each log that of ``msev run seed=S``."""
 
-import signal
 import subprocess
 import sys
 import time
@@ -9,6 +8,7 @@ import numpy as np
 import pytest
 
 from msev_cli.log import read_log
+from tests.conftest import TRACEABLE, interrupt
 
 #: A short aircraft experiment: the default cases and weights on 120 samples.
 AIRCRAFT = ["samples=120", "progress=false"]
@@ -149,15 +149,14 @@ def test_ctrl_c_stops_the_workers_at_once_and_says_how_to_resume(tmp_path):
     proc = subprocess.Popen(
         [sys.executable, "-m", "msev_cli", "run", *ARMAX, "max_error=1e6", "samples=20000",
          "montecarlo.seeds=400", "montecarlo.jobs=2", "hydra.run.dir=mc"],
-        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=TRACEABLE,
     )  # fmt: skip
     deadline = time.time() + 120
     while not list((tmp_path / "mc").glob("seed=*/log.h5")) and time.time() < deadline:
         time.sleep(0.2)
     time.sleep(1.0)  # workers running
-    proc.send_signal(signal.SIGINT)
     start = time.time()
-    _, err = proc.communicate(timeout=60)
+    err = interrupt(proc, 60)
     assert proc.returncode == 130
     assert time.time() - start < 5
     assert "resume=true" in err and "Traceback" not in err, err

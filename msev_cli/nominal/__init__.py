@@ -12,8 +12,8 @@ again at k+1 from there, warm-started from the solution at k.
 Prediction
     The hot loop, "integrate N samples from x with δE held, return the squared deflection", is the
     compiled :func:`~msev_cli.nominal.kernels.deflection_cost`, which calls the plant's compiled
-    :func:`~msev_cli.plant.integrate.step` with ``n_sub`` RK4 substeps per period
-    (``nominal.n_sub``, default 20, h = 25 ms at T = 0.5 s; ``null`` uses the plant's own). A
+    :func:`~msev_cli.plant.integrate.step` with ``n_sub`` steps of the plant's integrator per
+    period (``nominal.n_sub``; the default ``null`` uses the plant's own, 5 DOP853 steps). A
     candidate whose prediction leaves the plant's domain (stall, minimum airspeed, NaN) costs
     :data:`~msev_cli.nominal.kernels.PENALTY`.
 Search

@@ -46,7 +46,7 @@ def predict(t0, x0, de, params, T, n_sub, horizon):
     T : float
         Sampling period (s).
     n_sub : int
-        RK4 substeps per period.
+        Steps of the plant's integrator per period.
     horizon : int
         N.
 
@@ -97,7 +97,7 @@ def deflection_cost(de, t0, x0, params, T, n_sub, horizon, table, mode):
     T : float
         Sampling period (s).
     n_sub : int
-        RK4 substeps per period of the prediction.
+        Steps of the plant's integrator per period of the prediction.
     horizon : int
         N.
     table, mode

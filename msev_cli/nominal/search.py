@@ -362,7 +362,7 @@ def _progress_bar(total, enabled, desc):
 
 
 def plant_substeps(aircraft, T):
-    """RK4 substeps per period of the plant itself at sampling period ``T``."""
+    """Integrator steps per period of the plant itself at sampling period ``T``."""
     return int(aircraft.n_substeps(T))
 
 

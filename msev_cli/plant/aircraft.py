@@ -78,7 +78,7 @@ class Aircraft:
     sample_time : float
         The sampling period ``T`` for which :attr:`n_sub` is given.
     n_sub : int
-        RK4 substeps per sample of length :attr:`sample_time`, ``ceil(T / dt_sub)``.
+        Integrator steps per sample of length :attr:`sample_time`, ``ceil(T / dt_sub)``.
     trim_point : TrimResult
         Level trim at ``trim.airspeed`` and ``trim.altitude``.
     """
@@ -133,7 +133,7 @@ class Aircraft:
         return cls(cfg, params, level, sample_time=T)
 
     def n_substeps(self, T):
-        """RK4 substeps for a sample of ``T`` seconds: ``ceil(T / dt_sub)`` (at least 1).
+        """Integrator steps for a sample of ``T`` seconds: ``ceil(T / dt_sub)`` (at least 1).
 
         Raises :class:`~msev_cli.errors.ConfigError` unless ``T > 0`` and ``dt_sub <= T``.
         """

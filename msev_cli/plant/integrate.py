@@ -9,7 +9,7 @@ order (:func:`applied_inputs`, :func:`thrust_rule`, :func:`domain_error`).
 Public, callable from other numba code:
 
 - :func:`step` ``(t, x, u_cmd, params, wind, T, n_sub) -> x_next``: one sampling period ``T``
-  with ``n_sub`` RK4 substeps, commands and wind held over ``T``.
+  with ``n_sub`` steps of the plant's integrator, commands and wind held over ``T``.
 - :func:`simulate_samples` ``(t0, x0, u_seq, params, wind_seq, T, n_sub, out)``: ``K``
   consecutive calls of :func:`step` with a domain check after each.
 - :func:`domain_error` ``(x, params) -> int``: 0 inside the model's domain, else a code of
