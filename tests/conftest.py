@@ -21,6 +21,15 @@ MSEV = [sys.executable, "-m", "msev_cli"]
 TRACEABLE = {**os.environ, "PYTHONFAULTHANDLER": "1"}
 
 
+def default_sigint():
+    """``preexec_fn`` of a process that a test interrupts: SIGINT at its default, so that Python
+    installs its handler there even when the suite runs as a background job of a shell without
+    job control, whose children inherit SIGINT ignored (and Python keeps it ignored)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def interrupt(proc, timeout):
     """Send SIGINT to ``proc`` (started with ``env=TRACEABLE``) and wait up to ``timeout`` s;
     return its stderr. If it has not stopped, fail with the tracebacks of its threads."""

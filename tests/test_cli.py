@@ -170,12 +170,12 @@ def test_ctrl_c_stops_a_long_run_within_a_second(tmp_path):
     import sys
     import time
 
-    from tests.conftest import TRACEABLE, interrupt
+    from tests.conftest import TRACEABLE, default_sigint, interrupt
 
     args = [sys.executable, "-m", "msev_cli", "run", "plant=armax", "samples=200000",
             "progress=false", "hydra.run.dir=long"]  # fmt: skip
     proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, env=TRACEABLE)  # fmt: skip
+                            text=True, env=TRACEABLE, preexec_fn=default_sigint)  # fmt: skip
     time.sleep(8)  # imports, then well into the loop
     assert proc.poll() is None, "the run ended before the interrupt"
     start = time.perf_counter()

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from msev_cli.log import read_log
-from tests.conftest import TRACEABLE, interrupt
+from tests.conftest import TRACEABLE, default_sigint, interrupt
 
 #: A short aircraft experiment: the default cases and weights on 120 samples.
 AIRCRAFT = ["samples=120", "progress=false"]
@@ -150,6 +150,7 @@ def test_ctrl_c_stops_the_workers_at_once_and_says_how_to_resume(tmp_path):
         [sys.executable, "-m", "msev_cli", "run", *ARMAX, "max_error=1e6", "samples=20000",
          "montecarlo.seeds=400", "montecarlo.jobs=2", "hydra.run.dir=mc"],
         cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=TRACEABLE,
+        preexec_fn=default_sigint,
     )  # fmt: skip
     deadline = time.time() + 120
     while not list((tmp_path / "mc").glob("seed=*/log.h5")) and time.time() < deadline:
