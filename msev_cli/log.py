@@ -25,6 +25,11 @@ from .errors import LogError
 _YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 _YAML_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)  # the same text, 3-4x faster
 
+#: Where a log says the units of its output and of its input correction: the datasets
+#: ``cases/<case>/<name>`` of these names.
+UNIT_SOURCES = {"output": "tracking_error", "input": "du"}
+_UNIT_NAMES = frozenset(UNIT_SOURCES.values())
+
 SCHEMA = "msev-log"
 SCHEMA_VERSION = 1
 LOG_NAME = "log.h5"
@@ -263,9 +268,10 @@ def read_log(path, *, data=True, config=True) -> RunLog:
     data : bool or str, default True
         False reads only the root attributes and the configuration (status, error, config): what a
         sweep's failure summary or a resume check needs, without loading every dataset.
-        ``"metrics"`` also reads the ``/metrics`` datasets and the attributes of ``/cases`` and
-        its groups (the cases' order, status and event counts): what a run's or a sweep's
-        summary prints, without the per-step data or the other groups' attributes.
+        ``"metrics"`` also reads the ``/metrics`` datasets, the attributes of ``/cases`` and
+        its groups (the cases' order, status and event counts) and the units of the cases'
+        :data:`UNIT_SOURCES`: what a run's or a sweep's summary prints, without the per-step
+        data or the other groups' attributes.
     config : bool, default True
         False leaves :attr:`RunLog.config` empty: the summary of a sweep of 1000 jobs reads no
         configuration, and parsing each would take it 7 s longer.
@@ -301,9 +307,12 @@ def read_log(path, *, data=True, config=True) -> RunLog:
             # opening it (``visititems`` opens each, ~20 ms a log: a 1000-seed summary's 20 s)
             name = name.decode()
             if info.type == h5py.h5o.TYPE_DATASET:
-                if name == "config" or (data == "metrics" and not name.startswith("metrics/")):
+                wanted = data != "metrics" or name.startswith("metrics/")
+                units_only = name.startswith("cases/") and name.rsplit("/", 1)[-1] in _UNIT_NAMES
+                if name == "config" or not (wanted or units_only):
                     return
-                log.data[name] = _read_dataset(f, name)
+                if wanted:
+                    log.data[name] = _read_dataset(f, name)
                 if info.num_attrs and "units" in f[name].attrs:
                     log.units[name] = _plain(f[name].attrs["units"])
             elif info.type == h5py.h5o.TYPE_GROUP and info.num_attrs and name != ".":

@@ -27,8 +27,11 @@ def _value(log, case, name):
 
 
 def _unit(log):
-    """The output's and the correction's units: JSBSim's elevator command is normalised."""
-    return {"aircraft": ("m", "rad"), "jsbsim": ("m", "")}.get(log.plant_kind, ("", ""))
+    """The output's and the correction's units, as the log gives them (dimensionless: none)."""
+    from ..report.log_values import case_units
+
+    units = case_units([log])
+    return tuple("" if units.get(k, "1") == "1" else units[k] for k in ("output", "input"))
 
 
 def _num(value, digits=4):

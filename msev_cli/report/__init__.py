@@ -40,6 +40,7 @@ from pathlib import Path
 from ..errors import LogError, MsevError
 from ..log import find_logs, read_log
 from ..metrics import BURN_IN
+from .log_values import case_units
 
 # pandas, matplotlib and scipy are imported when a report is written, not on import, so that a bad
 # PATH is reported at once.
@@ -154,17 +155,6 @@ def _save(fig, out_dir, name, formats) -> dict:
             fig.set_layout_engine("none")  # keep the layout of the first save for the others
     fig.clear()
     return files
-
-
-def _units(logs) -> dict:
-    units = {}
-    for log in logs:
-        for case in log.cases:
-            for key, path in (("output", "tracking_error"), ("input", "du")):
-                value = log.units.get(f"cases/{case}/{path}")
-                if value is not None:
-                    units.setdefault(key, str(value))
-    return units
 
 
 class _Tables:
@@ -305,7 +295,7 @@ def report(path, out=None, formats=("png",), stream=None, titles=False) -> int:
 
     figures, skipped = [], []
     if compare:
-        units = _units(logs)
+        units = case_units(logs)
         for name, draw in (
             ("comparison_rms_distribution", distribution_figure),
             ("comparison_traces", traces_figure),
@@ -335,7 +325,7 @@ def report(path, out=None, formats=("png",), stream=None, titles=False) -> int:
         )
 
     if jobs is not None:
-        for name, _, fig in sweep_figures(jobs, _units(logs), pivot_tables):
+        for name, _, fig in sweep_figures(jobs, case_units(logs), pivot_tables):
             title, is_wide = finish(fig), wide(fig)
             files = _save(fig, out_dir, name, formats)
             group = re.sub(r"_(vs_horizon|vs_order|heatmap)", "", name, count=1)
@@ -361,7 +351,7 @@ def report(path, out=None, formats=("png",), stream=None, titles=False) -> int:
         if run.label in per_run:
             print(compact_table(per_run[run.label], legend=False), file=stream)
     if per_run:
-        print(compact_legend(_units(logs)), file=stream)
+        print(compact_legend(case_units(logs)), file=stream)
         print(f"full tables: {out_dir / TABLES_DIR}/cases.csv (.md, .tex)", file=stream)
     for line in skipped:
         print(line, file=stream)

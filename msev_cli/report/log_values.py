@@ -18,6 +18,7 @@ __all__ = [
     "PIVOTED",
     "case_metric_values",
     "clip_summary",
+    "case_units",
     "config_get",
     "disturbance_kind",
     "du_bound",
@@ -44,6 +45,22 @@ COUNTS = ("du_clips",)
 
 #: The metrics a sweep pivots over N × n and draws (:data:`METRICS` without :data:`COUNTS`).
 PIVOTED = tuple(m for m in METRICS if m not in COUNTS)
+
+
+def case_units(logs) -> dict:
+    """The units of the output and of the input correction, ``{"output": ..., "input": ...}``:
+    those the logs give the cases' :data:`~msev_cli.log.UNIT_SOURCES` (the first found of
+    each)."""
+    from ..log import UNIT_SOURCES
+
+    units = {}
+    for log in logs:
+        for case in log.cases:
+            for key, path in UNIT_SOURCES.items():
+                value = log.units.get(f"cases/{case}/{path}")
+                if value is not None:
+                    units.setdefault(key, str(value))
+    return units
 
 
 def config_get(config, key, default=None):
