@@ -1,6 +1,6 @@
 """Benchmark: the nominal control of eq. (31) on the default trajectory (1200 samples, T = 0.5 s).
 
-Times :func:`msev_cli.nominal.compute_nominal` (no result cache) for N = 4 and N = 20 with the
+Times :func:`msev_cli.plant.aircraft.nominal.compute_nominal` (no result cache) for N = 4 and N = 20 with the
 default optimiser (compiled bounded Brent), after a warm-up call that loads (or, on a cold numba
 cache, builds) the compiled kernels. Wall time is the best of ``REPEAT`` runs; CPU time is that of
 the same run; N = 4 and N = 20 alternate. Also runs N = 2 and N = 1, the bounded secant for N = 4
@@ -16,8 +16,9 @@ import os
 import sys
 import time
 
-from msev_cli import nominal, trajectory
+from msev_cli import trajectory
 from msev_cli.plant import load
+from msev_cli.plant.aircraft import nominal
 
 T = 0.5
 REPEAT = 3

@@ -1,8 +1,8 @@
 """Benchmark: one T = 0.5 s sample of the aircraft, msev's compiled RK4 against solve_ivp.
 
-msev: ``msev_cli.plant.integrate.step`` (numba, RK4, default substep).
+msev: ``msev_cli.plant.aircraft.integrate.step`` (numba, RK4, default substep).
 Baseline: ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-8; atol scipy's default 1e-6, and 1e-10)
-on the same right-hand side written in plain numpy (``msev_cli.plant.numpy_model``).
+on the same right-hand side written in plain numpy (``msev_cli.plant.aircraft.numpy_model``).
 Accuracy is measured against DOP853 at rtol = atol = 1e-13, per component relative to
 max(|x|, 1), and must be <= 1e-6. The speed-up is taken against the fastest baseline setting that
 meets that accuracy. Prints the speed-up and the cost of one right-hand-side evaluation; exits
@@ -18,8 +18,9 @@ import numpy as np
 from numba import njit
 from scipy.integrate import solve_ivp
 
-from msev_cli.plant import integrate, load, numpy_model
-from msev_cli.plant import state as st
+from msev_cli import state as st
+from msev_cli.plant import load
+from msev_cli.plant.aircraft import integrate, numpy_model
 
 T = 0.5
 MIN_RATIO = 30.0

@@ -28,8 +28,6 @@ try:
 except PackageNotFoundError:  # pragma: no cover - running from a bare checkout
     __version__ = "0.0.0+unknown"
 
-__all__ = ["Result", "__version__", "compose", "read_log", "report", "run"]
-
 # loaded when first used, so that `import msev_cli` stays cheap
 _HOMES = {
     "Result": "api",
@@ -39,5 +37,4 @@ _HOMES = {
     "report": "report",
 }
 
-
-__getattr__, __dir__ = lazy_namespace(__name__, _HOMES, __all__)
+__all__, __getattr__, __dir__ = lazy_namespace(__name__, _HOMES, eager=("__version__",))

@@ -11,7 +11,7 @@ kernel, :func:`run_steps`, which calls the same compiled functions in the same o
    :func:`~msev_cli.controllers.kernels.rebuild_model`, and the gain of eq. (3b),
    :func:`~msev_cli.controllers.kernels.single_input_gain`;
 4. Δu(k) = M x̂(k), bounded by ``du_max``, plus the excitation;
-5. the plant's sample, :func:`~msev_cli.plant.integrate.loop_step`;
+5. the plant's sample, :func:`~msev_cli.plant.aircraft.integrate.loop_step`;
 6. eq. (4), :func:`~msev_cli.innovations.predict_state`.
 
 So it writes bitwise the datasets, events, status, failed step and reason of the Python loop
@@ -24,12 +24,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .cache import drop_stale_kernels
 from .controllers.kernels import rebuild_model, single_input_gain, state_feedback
 from .estimation import _push, rels_update
 from .innovations import predict_state
-from .plant.integrate import loop_step
-from .plant.state import Z
+from .plant.aircraft.integrate import loop_step
+from .state import Z
 
 __all__ = ["run_case_compiled", "run_steps"]
 
@@ -49,7 +48,7 @@ def run_steps(loop, plant, est, law, logs, counts):
         (e_m, excitation, du_max, max_error): the noise and excitation sequences and the bounds.
     plant : tuple
         (x, u, nominal u, saturated, params, wind, T, substeps, remember, memory, known, failed,
-        Z_ref): the arguments of :func:`~msev_cli.plant.integrate.loop_step` and the reference.
+        Z_ref): the arguments of :func:`~msev_cli.plant.aircraft.integrate.loop_step` and the reference.
     est : tuple
         The arguments of :func:`~msev_cli.estimation.rels_update` but y(k).
     law : tuple
@@ -168,4 +167,3 @@ def run_case_compiled(plant, controller, e_m, excitation, du_max, max_error, arr
 
 
 # numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
-drop_stale_kernels(run_steps)

@@ -23,8 +23,6 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from .cache import drop_stale_kernels
-
 
 @numba.njit(cache=True)
 def _push(history, value):
@@ -232,4 +230,3 @@ def estimate(y, u, order, **options):
 
 
 # numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
-drop_stale_kernels(rels_update)

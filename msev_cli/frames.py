@@ -17,7 +17,7 @@ __all__ = ["case_frame", "column_names"]
 
 def column_names(name, width):
     """The column names of a 2-D dataset ``name`` of ``width`` columns."""
-    from .plant.state import INPUT_NAMES, STATE_NAMES
+    from .state import INPUT_NAMES, STATE_NAMES
 
     if name == "theta" and width % 3 == 0:
         n = width // 3

@@ -24,8 +24,6 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from .cache import drop_stale_kernels
-
 
 def split_theta(theta, order):
     """Split Θ = [a, b, d] (eq. 10 as corrected) into its three coefficient vectors."""
@@ -205,4 +203,3 @@ def predict_state(xhat, phi, psi, gamma, y, u):
 
 
 # numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
-drop_stale_kernels(predict_state)

@@ -14,11 +14,11 @@ hydra/launcher=joblib``):
   linearisation: from the cache, or computed once); then it forks the workers, which start with
   all of it;
 - a worker runs seed after seed, paying no start-up, no configuration composition and no
-  preparation per seed (:func:`msev_cli.plant.aircraft_loop.prepare` keeps what it prepared for
+  preparation per seed (:func:`msev_cli.plant.aircraft.loop.prepare` keeps what it prepared for
   the process);
 - the open loop's flight, the same for every seed when there is neither turbulence nor
   excitation, is integrated once per process and reused step by step, wherever the state and the
-  input are bitwise those already integrated (:class:`~msev_cli.plant.aircraft_loop.AircraftLoopPlant`);
+  input are bitwise those already integrated (:class:`~msev_cli.plant.aircraft.loop.AircraftLoopPlant`);
 - the MSEV cases in calm air run in the loop compiled whole (:mod:`msev_cli.compiled_loop`, bitwise
   the Python loop of a single run, without its wall time per step);
 - ``log=light`` keeps only the metrics and the series of the report's figures.

@@ -8,7 +8,7 @@
 - The **linearised time constants** of Fig. 14: at every nominal sample, the 12th-order model is
   linearised about the nominal state and input with the thrust rule and the lateral inner loop
   closed (the model that the elevator actually drives), and the time constant of its dominant
-  longitudinal mode is taken (:func:`msev_cli.plant.time_constants.dominant_time_constant_continuous`).
+  longitudinal mode is taken (:func:`msev_cli.time_constants.dominant_time_constant_continuous`).
 
 Both depend only on the model aircraft, the nominal solution and their own settings, so they
 are cached next to the nominal control.
@@ -20,10 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
+from . import state as st
 from .cache import atomic_savez, code_fingerprint, content_key, load_npz
 from .estimation import estimate
-from .plant import state as st
-from .plant.time_constants import dominant_time_constant_continuous
+from .time_constants import dominant_time_constant_continuous
 
 FORMAT = 1
 

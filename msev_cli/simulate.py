@@ -22,6 +22,7 @@ from tqdm import tqdm
 
 from . import controllers
 from . import log as runlog
+from .cache import check_kernels
 from .errors import SimulationFailure
 from .metrics import case_metrics
 from .plant import kind_module
@@ -236,6 +237,7 @@ def run(config, progress=False, compiled=False):
     -------
     RunResult
     """
+    check_kernels()  # numba's disk cache of msev's kernels fresh, once per process
     K, seed, order = config["samples"], config["seed"], config["model"]["order"]
     plant = kind_module(config["plant"]["kind"]).build(config, progress)
     cases = []

@@ -119,7 +119,8 @@ def test_stale_cache_files_of_msev_kernels_are_deleted_and_the_stamp_renewed(
 
 DERIVATIVES = """
 import numpy as np
-from msev_cli.plant import load, state
+from msev_cli import state
+from msev_cli.plant import load
 ac = load("aerosonde")
 x = np.zeros(12); x[state.U] = 25.0; x[state.Z] = -100.0
 print(repr(ac.derivatives(0.0, x, [0.0, -0.1, 0.0]).tolist()))

@@ -93,7 +93,7 @@ def test_validation_does_not_load_the_simulation_libraries():
         "for o in ([], ['disturbance=dryden'], ['plant=armax']):\n"
         "    validate(compose_config(o))\n"
         "heavy = ['scipy.optimize', 'scipy.linalg', 'scipy.signal', 'h5py', 'matplotlib', 'numba',\n"
-        "         'msev_cli.plant.aircraft', 'msev_cli.simulate']\n"
+        "         'msev_cli.plant.aircraft.model', 'msev_cli.simulate']\n"
         "print(sorted(m for m in heavy if m in sys.modules))\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from msev_cli import claims
+from msev_cli import state as st
 from msev_cli.log import read_log
-from msev_cli.plant import state as st
 from msev_cli.simulate import execute, run
 
 

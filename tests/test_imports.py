@@ -90,8 +90,8 @@ def test_the_cycle_finder_finds_a_cycle():
 
 def test_the_static_import_graph_has_no_cycle():
     graph = _graph()
-    assert {"msev_cli.schema", "msev_cli.plant.armax", "msev_cli.validators"} <= set(graph)
-    assert "msev_cli.validators" in graph["msev_cli.plant.armax"]  # the graph sees imports
+    assert {"msev_cli.schema", "msev_cli.plant.armax.loop", "msev_cli.validators"} <= set(graph)
+    assert "msev_cli.validators" in graph["msev_cli.plant.armax.loop"]  # the graph sees imports
     assert _cycles(graph) == []
 
 

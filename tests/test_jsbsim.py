@@ -21,8 +21,8 @@ import sys
 import numpy as np
 import pytest
 
+from msev_cli import state as st
 from msev_cli.errors import ConfigError
-from msev_cli.plant import state as st
 
 jsbsim = pytest.importorskip("jsbsim")
 
@@ -35,7 +35,7 @@ def c172x(compose):
 
 
 def _flight(cfg, aircraft=None):
-    from msev_cli.plant.jsbsim_nominal import model_flight
+    from msev_cli.plant.jsbsim.nominal import model_flight
     from msev_cli.trajectory import Trajectory
 
     return model_flight(cfg["plant"], Trajectory.from_config(cfg["trajectory"]), cfg["T"])
@@ -63,7 +63,7 @@ def own_sockets():
 
 def _check_state(flight):
     """The state of eq. (29) against JSBSim's own outputs that msev does not read."""
-    from msev_cli.plant.jsbsim_fdm import body_to_ned
+    from msev_cli.plant.jsbsim.fdm import body_to_ned
 
     fdm, x = flight.fdm, flight.state()
     ned = body_to_ned(x[st.PHI], x[st.THETA], x[st.PSI]) @ x[: st.P]
@@ -106,7 +106,7 @@ def test_the_state_is_jsbsims_in_eq29_order_and_si_trimmed_and_disturbed(c172x):
     assert abs(math.degrees(x[st.PHI])) > 5.0 and abs(x[st.V]) > 0.1  # really disturbed
     assert x[st.X] == pytest.approx(north, abs=0.5) and x[st.Y] == pytest.approx(east, abs=0.5)
     # the gust enters JSBSim as the air mass's velocity, in NED: body air velocity = x - gust
-    from msev_cli.plant.jsbsim_fdm import body_to_ned
+    from msev_cli.plant.jsbsim.fdm import body_to_ned
 
     flight.set_gust(gust)
     x = flight.state()
@@ -136,9 +136,9 @@ def test_a_forked_prediction_is_the_uninterrupted_flight_bit_for_bit(c172x):
 
 
 def test_the_python_secant_is_the_compiled_one_on_msevs_aircraft():
-    from msev_cli.nominal.kernels import deflection, secant_search, snap_to_bound
     from msev_cli.nominal.search import secant_search_cost
     from msev_cli.plant import load
+    from msev_cli.plant.aircraft.nominal_kernels import deflection, secant_search, snap_to_bound
     from msev_cli.trajectory import load as load_trajectory
 
     aircraft, traj = load("aerosonde"), load_trajectory("paper")
@@ -170,7 +170,7 @@ def test_loading_and_flying_opens_no_port_and_writes_no_file(compose, tmp_path, 
 
 def test_a_short_closed_loop_logs_every_group_of_the_figures(c172x, tmp_path, monkeypatch, h5):
     from msev_cli import simulate
-    from msev_cli.plant import jsbsim_loop
+    from msev_cli.plant.jsbsim import loop as jsbsim_loop
 
     cfg = {**c172x, "cache_dir": str(tmp_path / "cache"), "disturbance": {"kind": "paper",
            "frequency_unit": "rad/m", "gain": 1.0, "axes": ["u", "v", "w"]}}  # fmt: skip
@@ -200,7 +200,7 @@ def test_a_short_closed_loop_logs_every_group_of_the_figures(c172x, tmp_path, mo
 
 
 def test_a_trim_failure_is_one_line_naming_the_aircraft_and_the_condition(compose):
-    from msev_cli.plant.jsbsim_fdm import TrimError
+    from msev_cli.plant.jsbsim.fdm import TrimError
 
     cfg = compose("plant=jsbsim", "plant.aircraft=737", "samples=20")
     cfg["trajectory"] = {**cfg["trajectory"], "airspeed": 30.0}

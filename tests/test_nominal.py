@@ -15,11 +15,14 @@ import yaml
 from scipy import optimize
 
 from msev_cli import nominal as nm
+from msev_cli import state as st
 from msev_cli import trajectory
 from msev_cli.errors import ConfigError, SimulationFailure
-from msev_cli.nominal import kernels, search, store
-from msev_cli.plant import integrate, load
-from msev_cli.plant import state as st
+from msev_cli.nominal import store
+from msev_cli.plant import load
+from msev_cli.plant.aircraft import integrate
+from msev_cli.plant.aircraft import nominal as an
+from msev_cli.plant.aircraft import nominal_kernels as kernels
 
 ROOT = Path(__file__).resolve().parents[1]
 T = 0.5
@@ -41,7 +44,7 @@ def paper():
 
 @pytest.fixture(scope="module")
 def short_run(aerosonde, short):
-    return nm.compute_nominal(aerosonde, short, T, short.samples, 4)
+    return an.compute_nominal(aerosonde, short, T, short.samples, 4)
 
 
 # -- configuration ----------------------------------------------------------------------------------
@@ -56,14 +59,14 @@ def test_default_yaml_is_the_code_default():
 @pytest.mark.parametrize("horizon", [0, -3, 2.5, "4", True])
 def test_horizon_below_one_or_not_integer_is_refused(aerosonde, short, horizon):
     with pytest.raises(ConfigError) as err:
-        nm.compute_nominal(aerosonde, short, T, 10, horizon)
+        an.compute_nominal(aerosonde, short, T, 10, horizon)
     assert err.value.key == "horizon"
     assert "integer >= 1" in err.value.rule
 
 
 def test_inverted_bounds_are_refused(aerosonde, short):
     with pytest.raises(ConfigError) as err:
-        nm.compute_nominal(aerosonde, short, T, 10, 4, bounds=(0.2, -0.2))
+        an.compute_nominal(aerosonde, short, T, 10, 4, bounds=(0.2, -0.2))
     assert err.value.key == "nominal.bounds"
     assert err.value.rule == "lower bound must be below upper bound"
     assert str(err.value) == (
@@ -95,10 +98,10 @@ def test_nominal_section_validation(over, key):
 
 def test_bad_T_and_samples(aerosonde, short):
     with pytest.raises(ConfigError) as err:
-        nm.compute_nominal(aerosonde, short, 0.0, 10, 4)
+        an.compute_nominal(aerosonde, short, 0.0, 10, 4)
     assert err.value.key == "T"
     with pytest.raises(ConfigError) as err:
-        nm.compute_nominal(aerosonde, short, T, 0, 4)
+        an.compute_nominal(aerosonde, short, T, 0, 4)
     assert err.value.key == "samples"
 
 
@@ -163,7 +166,7 @@ def eq31_cost(plant, traj, k, x, horizon, de):
 @pytest.mark.parametrize("method", ["bounded", "secant", "nelder-mead"])
 def test_the_chosen_elevator_minimises_eq31_on_a_grid(aerosonde, predictor, short, method):
     K, N = 120, 4
-    r = nm.compute_nominal(aerosonde, short, T, K, N, method=method)
+    r = an.compute_nominal(aerosonde, short, T, K, N, method=method)
     grid = np.linspace(-0.25, 0.25, 501)
     for k in (0, 25, 60, 110):
         x = r.x[k]
@@ -187,7 +190,7 @@ def test_the_chosen_elevator_minimises_eq31_on_a_grid(aerosonde, predictor, shor
 def test_bounded_search_matches_scipy_fminbound(aerosonde, short, short_run):
     x, k = short_run.x[50], 50
     args = (k * T, x, aerosonde.params, T, 20, 4, short.table(), short.mode)
-    ours = search.fminbound(-0.2, 0.05, 1e-5, 500, *args)
+    ours = an.fminbound(-0.2, 0.05, 1e-5, 500, *args)
 
     def f(de):
         return kernels.deflection_cost(de, *args)
@@ -200,8 +203,8 @@ def test_bounded_search_matches_scipy_fminbound(aerosonde, short, short_run):
 
 
 def test_methods_agree(aerosonde, short, short_run):
-    nelder = nm.compute_nominal(aerosonde, short, T, 60, 4, method="nelder-mead")
-    secant = nm.compute_nominal(aerosonde, short, T, 60, 4, method="secant")
+    nelder = an.compute_nominal(aerosonde, short, T, 60, 4, method="nelder-mead")
+    secant = an.compute_nominal(aerosonde, short, T, 60, 4, method="secant")
     assert (nelder.method, secant.method) == ("nelder-mead", "secant")
     for r in (nelder, secant):
         assert np.max(np.abs(r.delta_e - short_run.delta_e[:60])) < 5e-5
@@ -211,15 +214,15 @@ def test_methods_agree(aerosonde, short, short_run):
 def test_secant_falls_back_to_brent_where_the_domain_limits(short):
     slow = load("aerosonde", domain={"min_airspeed": 22.0})
     with pytest.warns(RuntimeWarning):
-        sec = nm.compute_nominal(slow, steep(), T, 80, 4, method="secant")
-        ref = nm.compute_nominal(slow, steep(), T, 80, 4, method="bounded")
+        sec = an.compute_nominal(slow, steep(), T, 80, 4, method="secant")
+        ref = an.compute_nominal(slow, steep(), T, 80, 4, method="bounded")
     assert sec.domain_limited.sum() >= 20
     assert np.max(np.abs(sec.delta_e - ref.delta_e)) < 5e-5
 
 
 def test_warm_start_window_does_not_trap_the_search(aerosonde, short):
-    narrow = nm.compute_nominal(aerosonde, short, T, 60, 4, nominal_section={"window": 1e-4})
-    wide = nm.compute_nominal(aerosonde, short, T, 60, 4, nominal_section={"window": 0.5})
+    narrow = an.compute_nominal(aerosonde, short, T, 60, 4, nominal_section={"window": 1e-4})
+    wide = an.compute_nominal(aerosonde, short, T, 60, 4, nominal_section={"window": 0.5})
     assert np.max(np.abs(narrow.delta_e - wide.delta_e)) < 5e-5
 
 
@@ -241,7 +244,7 @@ N4_RMS_LIMIT = 0.02  # m
 def test_the_paper_observations_on_the_default_trajectory(aerosonde, paper):
     """§5 of the issue, Fig. 4-8: one test, so that the three runs are computed once per session
     (pytest-xdist spreads tests over workers and a module fixture would run on each)."""
-    runs = {n: nm.compute_nominal(aerosonde, paper, T, paper.samples, n) for n in (2, 4, 20)}
+    runs = {n: an.compute_nominal(aerosonde, paper, T, paper.samples, n) for n in (2, 4, 20)}
     s = {n: r.summary() for n, r in runs.items()}
     # the default trajectory is flyable for every horizon
     for n, r in runs.items():
@@ -271,7 +274,7 @@ def steep(**over):
 @pytest.mark.parametrize("method", ["bounded", "secant"])
 def test_optimum_on_a_bound_for_long_is_a_warning(aerosonde, method):
     with pytest.warns(RuntimeWarning, match="lower elevator bound"):
-        r = nm.compute_nominal(aerosonde, steep(), T, 80, 4, method=method)
+        r = an.compute_nominal(aerosonde, steep(), T, 80, 4, method=method)
     assert r.status == "infeasible"
     assert len(r.warnings) == 1 and "consecutive samples" in r.warnings[0]
     assert r.at_bound().sum() >= 20
@@ -279,20 +282,20 @@ def test_optimum_on_a_bound_for_long_is_a_warning(aerosonde, method):
 
 def test_optimum_on_a_bound_can_be_an_error(aerosonde):
     with pytest.raises(SimulationFailure, match="lower elevator bound"):
-        nm.compute_nominal(aerosonde, steep(), T, 80, 4, nominal_section={"on_infeasible": "error"})
+        an.compute_nominal(aerosonde, steep(), T, 80, 4, nominal_section={"on_infeasible": "error"})
 
 
 def test_a_short_run_on_a_bound_is_tolerated(aerosonde):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        r = nm.compute_nominal(aerosonde, steep(), T, 80, 4, nominal_section={"infeasible_run": 60})
+        r = an.compute_nominal(aerosonde, steep(), T, 80, 4, nominal_section={"infeasible_run": 60})
     assert r.status == "ok" and r.at_bound().sum() > 0
 
 
 def test_stall_limited_optimum_is_a_warning():
     slow = load("aerosonde", domain={"min_airspeed": 22.0})
     with pytest.warns(RuntimeWarning, match="domain"):
-        r = nm.compute_nominal(slow, steep(), T, 80, 4)
+        r = an.compute_nominal(slow, steep(), T, 80, 4)
     assert r.status == "infeasible"
     assert any("aircraft's domain" in w for w in r.warnings)
     assert r.domain_limited.sum() >= 20
@@ -301,12 +304,12 @@ def test_stall_limited_optimum_is_a_warning():
 def test_starting_outside_the_domain_is_a_failure(short):
     fast = load("aerosonde", domain={"min_airspeed": 25.5})  # the trim speed is 25 m/s
     with pytest.warns(RuntimeWarning, match="initial .trimmed. state is outside"):
-        r = nm.compute_nominal(fast, short, T, 20, 4)
+        r = an.compute_nominal(fast, short, T, 20, 4)
     assert r.status == "failed" and r.failure_step == 0
     assert "min_airspeed" in r.failure
     assert np.all(np.isnan(r.x[1:])) and np.all(np.isnan(r.deflection[1:]))
     with pytest.raises(SimulationFailure):
-        nm.compute_nominal(fast, short, T, 20, 4, nominal_section={"on_infeasible": "error"})
+        an.compute_nominal(fast, short, T, 20, 4, nominal_section={"on_infeasible": "error"})
 
 
 def test_leaving_the_domain_stops_with_a_failure():
@@ -314,7 +317,7 @@ def test_leaving_the_domain_stops_with_a_failure():
     # cannot hold the speed, and the nominal state falls below a raised minimum airspeed
     slow = load("aerosonde", domain={"min_airspeed": 23.0})
     with pytest.warns(RuntimeWarning, match="left the aircraft's domain during sample"):
-        r = nm.compute_nominal(slow, steep(), T, 80, 1)
+        r = an.compute_nominal(slow, steep(), T, 80, 1)
     assert r.status == "failed" and r.failure_step is not None and r.failure_step > 0
     k = r.failure_step
     assert np.all(np.isfinite(r.x[: k + 1])) and np.all(np.isnan(r.x[k + 1 :]))
@@ -325,7 +328,7 @@ def test_leaving_the_domain_stops_with_a_failure():
 
 
 def _run(ac, traj, tmp_path, T_=T, K=8, N=2, section=None):
-    return nm.load_or_compute_nominal(ac, traj, T_, K, N, nm.validate(section), tmp_path)
+    return an.load_or_compute_nominal(ac, traj, T_, K, N, nm.validate(section), tmp_path)
 
 
 def test_cache_roundtrip(aerosonde, short, tmp_path):
@@ -336,7 +339,7 @@ def test_cache_roundtrip(aerosonde, short, tmp_path):
         assert np.array_equal(getattr(r1, name), getattr(r2, name), equal_nan=True)
     assert (r2.horizon, r2.method, r2.status) == (2, "bounded", "ok")
     assert sorted(p.name for p in tmp_path.iterdir()) == [
-        f"nominal-{nm.cache_key(aerosonde, short, T, 8, 2, nm.validate(None))}.npz"
+        f"nominal-{an.cache_key(aerosonde, short, T, 8, 2, nm.validate(None))}.npz"
     ]
 
 
@@ -395,25 +398,25 @@ def test_reporting_settings_are_not_in_the_key(aerosonde, short, tmp_path):
 
 def test_the_cache_format_and_the_code_are_in_the_key(aerosonde, short, monkeypatch):
     defaults = nm.validate(None)
-    key = nm.cache_key(aerosonde, short, T, 8, 2, defaults)
-    assert key == nm.cache_key(aerosonde, short, T, 8, 2, nm.validate({"method": "bounded"}))
+    key = an.cache_key(aerosonde, short, T, 8, 2, defaults)
+    assert key == an.cache_key(aerosonde, short, T, 8, 2, nm.validate({"method": "bounded"}))
     monkeypatch.setattr(store, "CACHE_FORMAT", store.CACHE_FORMAT + 1)
-    assert nm.cache_key(aerosonde, short, T, 8, 2, defaults) != key
+    assert an.cache_key(aerosonde, short, T, 8, 2, defaults) != key
     monkeypatch.undo()
-    monkeypatch.setattr(store, "code_fingerprint", lambda files: "0" * 64)
-    assert nm.cache_key(aerosonde, short, T, 8, 2, defaults) != key
+    monkeypatch.setattr(an, "code_fingerprint", lambda files: "0" * 64)
+    assert an.cache_key(aerosonde, short, T, 8, 2, defaults) != key
 
 
 def test_feasibility_is_rechecked_on_a_hit(aerosonde, tmp_path):
     traj = steep()
     with pytest.warns(RuntimeWarning):
-        r1, _ = nm.load_or_compute_nominal(aerosonde, traj, T, 60, 4, nm.validate(None), tmp_path)
+        r1, _ = an.load_or_compute_nominal(aerosonde, traj, T, 60, 4, nm.validate(None), tmp_path)
     with pytest.warns(RuntimeWarning, match="lower elevator bound"):
-        r2, hit = nm.load_or_compute_nominal(aerosonde, traj, T, 60, 4, nm.validate(None), tmp_path)
+        r2, hit = an.load_or_compute_nominal(aerosonde, traj, T, 60, 4, nm.validate(None), tmp_path)
     assert hit and r2.status == "infeasible" and r2.warnings == r1.warnings
     with pytest.raises(SimulationFailure):
         strict = nm.validate({"on_infeasible": "error"})
-        nm.load_or_compute_nominal(aerosonde, traj, T, 60, 4, strict, tmp_path)
+        an.load_or_compute_nominal(aerosonde, traj, T, 60, 4, strict, tmp_path)
 
 
 def test_a_corrupt_cache_file_is_recomputed(aerosonde, short, tmp_path):
@@ -443,7 +446,7 @@ def test_cache_dir_is_created_and_none_disables_it(aerosonde, short, tmp_path):
     target = tmp_path / "a" / "b"
     _, hit = _run(aerosonde, short, target)
     assert not hit and len(list(target.glob("*.npz"))) == 1
-    r, hit = nm.load_or_compute_nominal(aerosonde, short, T, 8, 2, nm.validate(None), None)
+    r, hit = an.load_or_compute_nominal(aerosonde, short, T, 8, 2, nm.validate(None), None)
     assert not hit and r.x.shape == (9, 12)
 
 
@@ -478,8 +481,8 @@ def test_parallel_jobs_writing_the_same_key_are_safe(aerosonde, short, tmp_path)
     z = {json.loads(o[0]) for o in outs}
     assert len(z) == 1
     files = sorted(p.name for p in tmp_path.iterdir())
-    assert files == [f"nominal-{nm.cache_key(aerosonde, short, T, 20, 2, nm.validate(None))}.npz"]
-    r, hit = nm.load_or_compute_nominal(aerosonde, short, T, 20, 2, nm.validate(None), tmp_path)
+    assert files == [f"nominal-{an.cache_key(aerosonde, short, T, 20, 2, nm.validate(None))}.npz"]
+    r, hit = an.load_or_compute_nominal(aerosonde, short, T, 20, 2, nm.validate(None), tmp_path)
     assert hit and float(r.x[-1, 11]) in z
 
 
@@ -492,13 +495,13 @@ class _Tty(io.StringIO):
 
 
 def test_progress_bar_only_on_a_terminal(aerosonde, short, monkeypatch, capsys):
-    nm.compute_nominal(aerosonde, short, T, 30, 2, progress=True)
+    an.compute_nominal(aerosonde, short, T, 30, 2, progress=True)
     assert capsys.readouterr().err == ""  # pytest's stderr is not a terminal
     tty = _Tty()
     monkeypatch.setattr(sys, "stderr", tty)
-    nm.compute_nominal(aerosonde, short, T, 30, 2, progress=False)
+    an.compute_nominal(aerosonde, short, T, 30, 2, progress=False)
     assert tty.getvalue() == ""
-    nm.compute_nominal(aerosonde, short, T, 30, 2, progress=True)
+    an.compute_nominal(aerosonde, short, T, 30, 2, progress=True)
     assert "nominal N=2" in tty.getvalue()
 
 
@@ -510,7 +513,8 @@ def test_a_run_validates_the_plant_trajectory_and_nominal_sections_once(monkeypa
     cache key trust the result (issue 11, §3)."""
     from msev_cli.cli import compose_config
     from msev_cli.nominal import settings
-    from msev_cli.plant import aircraft_config, aircraft_loop
+    from msev_cli.plant.aircraft import config as aircraft_config
+    from msev_cli.plant.aircraft import loop as aircraft_loop
     from msev_cli.schema import validate as validate_run
     from msev_cli.trajectory import path
     from msev_cli.trajectory import settings as trajectory_settings
@@ -527,7 +531,7 @@ def test_a_run_validates_the_plant_trajectory_and_nominal_sections_once(monkeypa
         monkeypatch.setattr(module, name, wrapper)
 
     # every name under which a validator is reachable
-    for module in (settings, search):
+    for module in (settings, an):
         counted(module, "validate", "nominal")
     for module in (trajectory_settings, path):
         counted(module, "validate", "trajectory")

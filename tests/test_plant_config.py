@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from omegaconf import OmegaConf
 
+from msev_cli import state as st
 from msev_cli.errors import ConfigError
 from msev_cli.plant import Aircraft, load, load_config, validate
-from msev_cli.plant import params as layout
-from msev_cli.plant import state as st
+from msev_cli.plant.aircraft import params as layout
 
 
 def test_load_default_plant():
@@ -76,7 +76,7 @@ def test_bad_values_name_the_key(override, key):
 
 def test_the_true_plant_section_is_named_truth():
     from msev_cli.cli import compose_config
-    from msev_cli.plant.aircraft_config import validate_aircraft
+    from msev_cli.plant.aircraft.config import validate_aircraft
     from msev_cli.schema import validate as validate_run
 
     bad = load_config("aerosonde", mass=-1.0)

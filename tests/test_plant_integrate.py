@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from msev_cli import state as st
 from msev_cli.errors import SimulationFailure
-from msev_cli.plant import integrate, load
-from msev_cli.plant import state as st
+from msev_cli.plant import load
+from msev_cli.plant.aircraft import integrate
 
 
 def disturbed_start(aerosonde):
@@ -99,7 +100,7 @@ def test_compiled_step_is_cached_on_disk(aerosonde):
     integrate.step(0.0, tr.x, tr.u, aerosonde.params, np.zeros(3), 0.5, aerosonde.n_sub)
     code = (
         "import numpy as np\n"
-        "from msev_cli.plant import integrate, load\n"
+        "from msev_cli.plant import load\nfrom msev_cli.plant.aircraft import integrate\n"
         "p = load('aerosonde'); tr = p.trim()\n"
         "integrate.step(0.0, tr.x, tr.u, p.params, np.zeros(3), 0.5, p.n_sub)\n"
         "print(sum(integrate.step.stats.cache_misses.values()),"
@@ -171,7 +172,7 @@ def test_a_zero_airspeed_inside_a_step_is_a_domain_failure_not_an_exception(aero
 def test_the_dop853_tableau_is_the_published_one_and_has_order_eight():
     from scipy.integrate._ivp import dop853_coefficients as scipy_table
 
-    from msev_cli.plant import dop853_tableau as tab
+    from msev_cli.plant.aircraft import dop853_tableau as tab
 
     # the same numbers as SciPy's transcription of Hairer's DOP853 (its first 12 stages)
     assert np.array_equal(tab.A, scipy_table.A[:12, :12])

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
+from msev_cli import state as st
 from msev_cli.errors import SimulationFailure
 from msev_cli.plant import load
-from msev_cli.plant import state as st
 
 T = 0.5
 K = 1200  # 600 s

@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 from scipy.signal import cont2discrete
 
+from msev_cli import state as st
 from msev_cli.plant import load
-from msev_cli.plant import state as st
-from msev_cli.plant.time_constants import (
+from msev_cli.time_constants import (
     armax_time_constant,
     dominant_time_constant_continuous,
     longitudinal_modes,

@@ -11,9 +11,10 @@ Reference values, copied here so that tests need nothing outside the repository:
 import numpy as np
 from numba import njit
 
-from msev_cli.plant import load, numpy_model
-from msev_cli.plant import state as st
-from msev_cli.plant.rigid_body import rigid_body_derivatives
+from msev_cli import state as st
+from msev_cli.plant import load
+from msev_cli.plant.aircraft import numpy_model
+from msev_cli.plant.aircraft.rigid_body import rigid_body_derivatives
 
 # ---------------------------------------------------------------- Case 1 (Beard & McLain)
 CASE1_STATE = dict(Z=-100.0, u=25.0)  # north 0, east 0, down -100 m, level, zero rates

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import numba
 
-from ..cache import drop_stale_kernels
 from ..innovations import MAX_RADIUS, observer_form_into, stabilize_into
 
 __all__ = ["rebuild_model", "single_input_gain", "state_feedback"]
@@ -81,4 +80,3 @@ def single_input_gain(phi, psi, W, S, U, gain):
 
 
 # numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
-drop_stale_kernels(rebuild_model)

@@ -210,7 +210,7 @@ class SelfTuningController(Controller):
         return self._diag
 
     def finish(self, arrays, T):
-        from ..plant.time_constants import armax_time_constant
+        from ..time_constants import armax_time_constant
 
         return {"time_constant": armax_time_constant(arrays["theta"][:, : self.order], T)}
 

@@ -45,24 +45,6 @@ with explicit conversions. Randomness comes only from the ``numpy.random.Generat
 
 from ..lazy import lazy_namespace
 
-__all__ = [
-    "AXES",
-    "DEFAULTS",
-    "KINDS",
-    "Turbulence",
-    "TurbulenceScales",
-    "discretize",
-    "dryden_filters",
-    "dryden_psd",
-    "low_altitude_scales",
-    "make_turbulence",
-    "turbulence_factory",
-    "paper_filter",
-    "validate",
-    "von_karman_filters",
-    "von_karman_psd",
-]
-
 _HOMES = {
     "AXES": "settings",
     "DEFAULTS": "settings",
@@ -82,4 +64,4 @@ _HOMES = {
 }
 
 
-__getattr__, __dir__ = lazy_namespace(__name__, _HOMES, __all__)
+__all__, __getattr__, __dir__ = lazy_namespace(__name__, _HOMES)

@@ -8,8 +8,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import state as _st
 from ..errors import SimulationFailure
-from ..plant import state as _st
 
 __all__ = ["NominalResult", "check_feasibility", "infeasible_runs"]
 

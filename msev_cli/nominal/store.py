@@ -1,36 +1,35 @@
 """The on-disk cache of nominal solutions: content-keyed ``.npz`` files, written atomically.
 
-:func:`load_or_compute_nominal` stores results under ``cache_dir`` as ``nominal-<key>.npz``, keyed
-by :func:`cache_key`, and writes them atomically (a temporary file in the same directory, then
-:func:`os.replace`), so parallel jobs computing the same key are safe.
+:func:`load_or_compute` stores results under ``cache_dir`` as ``nominal-<key>.npz``, keyed by
+:func:`search_key` of what the plant kind says its solution depends on, and writes them atomically
+(a temporary file in the same directory, then :func:`os.replace`), so parallel jobs computing the
+same key are safe. The plant kinds key their solutions: the aircraft's
+:func:`msev_cli.plant.aircraft.nominal.cache_key`, JSBSim's :mod:`msev_cli.plant.jsbsim.nominal`.
 
 Both trust their arguments: the ``nominal`` section as :func:`msev_cli.nominal.settings.validate`
 returns it, and ``T`` (float > 0), ``samples`` and ``horizon`` (ints >= 1) as the run schema
 (:func:`msev_cli.schema.validate`) leaves them. For plain arguments use
-:func:`msev_cli.nominal.search.compute_nominal`.
+:func:`msev_cli.plant.aircraft.nominal.compute_nominal`.
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
 from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
-from ..cache import atomic_savez, code_fingerprint, content_key, load_npz, package_sources
-from .result import NominalResult, check_feasibility
-from .search import plant_substeps, run_search
+from ..cache import atomic_savez, content_key, load_npz
+from .result import NominalResult
 
 __all__ = [
     "CACHE_FORMAT",
     "OPTIMISER_KEYS",
-    "cache_key",
     "cache_path",
     "load_or_compute",
-    "load_or_compute_nominal",
     "plain",
+    "search_key",
 ]
 
 #: Version of the cache file layout and of the algorithm; bump it to invalidate every cached nominal.
@@ -50,20 +49,6 @@ OPTIMISER_KEYS = (
 )
 
 
-def _plant_identity(aircraft, T):
-    """What of the aircraft enters the key: its parameter vector, substeps and config, if any."""
-    params = np.ascontiguousarray(aircraft.params, dtype=np.float64)
-    ident = {
-        "params_sha256": hashlib.sha256(params.tobytes()).hexdigest(),
-        "params_len": int(params.size),
-        "n_sub": plant_substeps(aircraft, T),
-    }
-    config = getattr(aircraft, "config", None)
-    if config is not None:
-        ident["config"] = plain(config)
-    return ident
-
-
 def plain(obj):
     """A JSON-able copy: mappings with string keys, lists, floats/ints/str/bool/None."""
     if isinstance(obj, Mapping):
@@ -81,39 +66,6 @@ def plain(obj):
     if obj is None or isinstance(obj, str):
         return obj
     return repr(obj)
-
-
-def cache_key(aircraft, trajectory, T, samples, horizon, nominal):
-    """SHA-256 key of everything the nominal solution depends on, and nothing else.
-
-    The key hashes: the cache format :data:`CACHE_FORMAT`; the plant (parameter vector, substeps,
-    its configuration mapping when the aircraft exposes ``.config``); a fingerprint of the source
-    code of the compiled kernels it runs (:func:`msev_cli.cache.code_fingerprint` of the nominal,
-    plant and trajectory packages: an edit of the controllers leaves the cache valid); the
-    validated trajectory section; T; N; K; and the optimiser settings (:data:`OPTIMISER_KEYS` of
-    the nominal section). ``infeasible_run`` and ``on_infeasible`` are
-    not in it: they are applied to the cached arrays after loading.
-
-    Parameters
-    ----------
-    aircraft : msev_cli.plant.Aircraft
-    trajectory : msev_cli.trajectory.Trajectory
-    T : float
-        Sampling period (s), validated.
-    samples, horizon : int
-        K and N, validated.
-    nominal : dict
-        The ``nominal`` section as :func:`msev_cli.nominal.settings.validate` returns it
-        (trusted: a key is computed from what is given).
-
-    Returns
-    -------
-    str
-        64 hex digits.
-    """
-    code = code_fingerprint(package_sources("nominal"))
-    return search_key(_plant_identity(aircraft, T), trajectory, T, samples, horizon, nominal,
-                      code=code)  # fmt: skip
 
 
 def search_key(plant, trajectory, T, samples, horizon, nominal, **extra):
@@ -193,41 +145,6 @@ def load_result(path, key=None):
         )
     except (ValueError, KeyError, TypeError, json.JSONDecodeError):
         return None
-
-
-def load_or_compute_nominal(
-    aircraft, trajectory, T, samples, horizon, nominal, cache_dir, progress=False
-):
-    """The nominal solution of eq. (31) from the cache under ``cache_dir``, or computed and
-    stored there; the infeasibility rule is applied to either.
-
-    Parameters
-    ----------
-    aircraft, trajectory, T, samples, horizon
-        As in :func:`cache_key` (validated, trusted).
-    nominal : dict
-        The ``nominal`` section as :func:`msev_cli.nominal.settings.validate` returns it.
-    cache_dir : str, os.PathLike or None
-        The cache directory (top-level ``cache_dir``, default ``runs/.cache``); created if missing.
-        ``None`` disables the cache.
-    progress : bool
-        Progress bar while computing.
-
-    Returns
-    -------
-    (NominalResult, bool)
-        The result and whether it came from the cache (``cache_hit``).
-    """
-    rule = nominal["infeasible_run"], nominal["on_infeasible"]
-
-    def compute():
-        return run_search(aircraft, trajectory, T, samples, horizon, nominal, progress)
-
-    if cache_dir is None:
-        return check_feasibility(compute(), *rule), False
-    key = cache_key(aircraft, trajectory, T, samples, horizon, nominal)
-    result, hit = load_or_compute(key, compute, cache_dir)
-    return check_feasibility(result, *rule), hit
 
 
 def load_or_compute(key, compute, cache_dir):

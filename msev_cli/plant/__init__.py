@@ -11,56 +11,48 @@ Public API::
     A, B = plant.linearize(t, tr.x, tr.u)     # 12 x 12, 12 x 3
     Ad, Bd = plant.discretize(A, B, 0.5)      # exact ZOH
 
-Plant kinds (``plant.kind``) and the modules that put them in the loop (:mod:`.loop` documents
-the protocol): :data:`KINDS`. Compiled kernels for other numba code:
-:func:`msev_cli.plant.integrate.step` and :func:`msev_cli.plant.integrate.domain_error`. See
-``docs/aircraft.md`` and ``docs/extending.md``.
+Plant kinds (``plant.kind``), each a subpackage: :mod:`.aircraft` (the 6-DOF model, its forces,
+trim, linearisation, its compiled nominal search and its loop plant), :mod:`.jsbsim` (everything
+JSBSim, including its nominal search and its prior) and :mod:`.armax` (the known linear plant).
+:data:`KINDS` maps a kind to the module that puts it in the loop; :mod:`.loop` documents that
+protocol, and :mod:`.flight` holds what the two aircraft kinds share. See ``docs/aircraft.md``,
+``docs/extending.md`` and ``docs/architecture.md``.
 """
 
 from importlib import import_module
 
-from msev_cli.errors import ConfigError
-
-from . import state
-from .presets import load_config, truth_section
-
-__all__ = [
-    "KINDS",
-    "Aircraft",
-    "ArmaxPlant",
-    "ForcesMoments",
-    "LoopPlant",
-    "TrimResult",
-    "from_config",
-    "kind_module",
-    "load",
-    "load_config",
-    "state",
-    "truth_section",
-    "validate",
-]
+from ..errors import ConfigError
+from ..lazy import lazy_namespace
+from .presets import load_config
+from .presets import truth_section as truth_section  # re-exported
 
 #: Plant kind (``plant.kind``) -> the module of this package that validates its configuration
 #: and builds its loop plant (the protocol of :mod:`msev_cli.plant.loop`). Each is light to
 #: import: validating a configuration loads neither numba nor SciPy.
-KINDS = {"aircraft": "aircraft_loop", "armax": "armax", "jsbsim": "jsbsim_loop"}
+KINDS = {"aircraft": "aircraft.loop", "armax": "armax.loop", "jsbsim": "jsbsim.loop"}
 
 # The plant classes are imported when first asked for, so that validating a configuration
 # (``validate``, run before every job of a sweep) loads neither the aircraft model, numba nor
 # SciPy's solvers.
-_LAZY = {
-    "Aircraft": ".aircraft",
-    "ForcesMoments": ".aircraft",
-    "TrimResult": ".trim",
-    "ArmaxPlant": ".armax",
-    "LoopPlant": ".loop",
-}
-
-
-def __getattr__(name):
-    if name in _LAZY:
-        return getattr(import_module(_LAZY[name], __name__), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__all__, __getattr__, __dir__ = lazy_namespace(
+    __name__,
+    {
+        "Aircraft": "aircraft.model",
+        "ForcesMoments": "aircraft.model",
+        "TrimResult": "aircraft.trim",
+        "ArmaxPlant": "armax.loop",
+        "LoopPlant": "loop",
+    },
+    eager=(
+        "KINDS",
+        "from_config",
+        "kind_module",
+        "load",
+        "load_config",
+        "truth_section",
+        "validate",
+    ),  # fmt: skip
+)
 
 
 def kind_module(kind):
@@ -89,7 +81,7 @@ def validate(section, *, T=None, T_key="T"):
     dict
         The section as a plain dict.
     """
-    from .aircraft_config import to_dict
+    from .aircraft.config import to_dict
 
     cfg = to_dict(section)
     return kind_module(cfg.get("kind")).validate_plant(cfg, T=T, T_key=T_key)

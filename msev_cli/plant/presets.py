@@ -6,7 +6,7 @@ These read YAML files with OmegaConf and touch no Hydra global state, so a noteb
 from collections.abc import Mapping
 from importlib import resources
 
-from msev_cli.errors import ConfigError
+from ..errors import ConfigError
 
 __all__ = ["load_config", "truth_section"]
 

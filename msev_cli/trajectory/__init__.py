@@ -45,8 +45,6 @@ use :func:`load`, which validates::
 
 from ..lazy import lazy_namespace
 
-__all__ = ["ALONG", "Trajectory", "load", "load_config", "validate"]
-
 _HOMES = {
     "ALONG": "settings",
     "load_config": "settings",
@@ -56,4 +54,4 @@ _HOMES = {
 }
 
 
-__getattr__, __dir__ = lazy_namespace(__name__, _HOMES, __all__)
+__all__, __getattr__, __dir__ = lazy_namespace(__name__, _HOMES)

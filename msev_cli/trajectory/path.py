@@ -1,7 +1,7 @@
 """Z_nom along the waypoints: the PCHIP interpolant, its compiled evaluation, the initial state.
 
 See :mod:`msev_cli.trajectory` for the model. :func:`z_nom_eval` is the compiled Z_nom that the
-objective of eq. (31) (:mod:`msev_cli.nominal.kernels`) calls; :class:`Trajectory` holds the
+objective of eq. (31) (:mod:`msev_cli.plant.aircraft.nominal_kernels`) calls; :class:`Trajectory` holds the
 waypoints, builds the interpolant's table for it and evaluates Z_nom from Python.
 """
 
@@ -13,7 +13,6 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ..cache import drop_stale_kernels
 from .settings import load_config, validate
 
 __all__ = ["ALONG_TIME", "ALONG_X", "Trajectory", "load", "pchip_slopes", "z_nom_eval"]
@@ -223,7 +222,7 @@ class Trajectory:
         -------
         float or ndarray, shape (...)
         """
-        from ..plant import state as st  # the aircraft's state indices
+        from .. import state as st  # the aircraft's state indices
 
         x = np.asarray(x, dtype=float)
         return self.z_nom(x[..., st.X] if self.along == "x" else np.asarray(t, dtype=float))
@@ -244,7 +243,7 @@ class Trajectory:
         trim : TrimResult
             Its ``.u`` holds the trim elevator, the nominal search's first starting point.
         """
-        from ..plant import state as st
+        from .. import state as st
 
         trim = aircraft.trim(self.airspeed, self.altitude0, gamma=0.0)
         x = np.array(trim.x, dtype=np.float64).copy()
@@ -282,4 +281,3 @@ def _eval_many(xb, yb, mb, s):
 
 
 # numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
-drop_stale_kernels(hermite_eval)

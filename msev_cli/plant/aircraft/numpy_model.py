@@ -5,18 +5,19 @@ It is written independently of the compiled kernels, in the vector form of Steve
 ``J w' = M - w x (J w)`` solved with the full inertia matrix (no c1..c9 coefficients), the
 navigation equations through the direction-cosine matrix ``R(phi, theta, psi)``, and the Euler
 rates through ``H(phi, theta)``. The airframe forces follow the same published reference model as
-:mod:`msev_cli.plant.aerosonde`. It reads the same parameter vector.
+:mod:`msev_cli.plant.aircraft.aerosonde`. It reads the same parameter vector.
 
 Use it to cross-check the compiled model (tests) and as the plain-numpy baseline of
 ``bench/bench_plant.py``; one evaluation costs a few hundred times the compiled one.
 
 The functions have the order and contract of their compiled counterparts in
-:mod:`msev_cli.plant.integrate` and :mod:`msev_cli.plant.aerosonde` (the plant's calling
+:mod:`msev_cli.plant.aircraft.integrate` and :mod:`msev_cli.plant.aircraft.aerosonde` (the plant's calling
 convention ``(t, x, u, params, ...)``), except that ``out`` is optional here.
 """
 
 import numpy as np
 
+from ...state import DA, DE, DR, N_STATES, PHI, PSI, THETA, P, R, U, W, Y
 from .params import (
     AIRSPEED_REF,
     AR,
@@ -93,7 +94,6 @@ from .params import (
     G,
     S,
 )
-from .state import DA, DE, DR, N_STATES, PHI, PSI, THETA, P, R, U, W, Y
 
 __all__ = ["airframe_derivatives", "airframe_forces", "closed_derivatives"]
 
@@ -119,7 +119,7 @@ def _rotation(phi, theta, psi):
 def airframe_forces(x, u, params, throttle, wind):
     """Body force (3,) without gravity and moment (3,) of the published Aerosonde model.
 
-    The counterpart of :func:`msev_cli.plant.aerosonde.forces_moments` (``u`` as one array).
+    The counterpart of :func:`msev_cli.plant.aircraft.aerosonde.forces_moments` (``u`` as one array).
     """
     vel_r = x[U : W + 1] - wind
     va = np.linalg.norm(vel_r)
@@ -184,7 +184,7 @@ def airframe_derivatives(t, x, u, params, throttle, wind, out=None):
     """Eq. (28): ``x' = f(t, x, u)`` of the bare airframe.
 
     The same order and contract as the compiled
-    :func:`msev_cli.plant.integrate.airframe_derivatives`: the time [s] (mass schedule), the
+    :func:`msev_cli.plant.aircraft.integrate.airframe_derivatives`: the time [s] (mass schedule), the
     state (12,), the applied deflections ``[delta_A, delta_E, delta_R]`` (3,) [rad], the
     parameter vector, the throttle and the body-axis wind (3,) [m/s]; ``out`` (12,), optional
     here, is filled and returned.
@@ -216,7 +216,7 @@ def closed_derivatives(t, x, u_cmd, params, wind, out=None):
     """``x' = f(t, x, u_cmd)`` with the thrust rule, the lateral loop and the saturation closed.
 
     The same order and contract as the compiled
-    :func:`msev_cli.plant.integrate.closed_derivatives`; ``out`` is optional here.
+    :func:`msev_cli.plant.aircraft.integrate.closed_derivatives`; ``out`` is optional here.
     """
     sat = params[SATURATION]
     delta = np.array(u_cmd, dtype=float)

@@ -2,7 +2,7 @@
 
 Its methods follow the plant's calling convention ``(t, x, u, ...)`` (that of python-control,
 ``updfcn(t, x, u, params)``, with ``params`` the aircraft itself; see
-:mod:`msev_cli.plant.integrate`): the time comes first, then the state and the input, then the
+:mod:`msev_cli.plant.aircraft.integrate`): the time comes first, then the state and the input, then the
 optional ``throttle``, ``wind`` and ``T``.
 
 >>> from msev_cli.plant import load
@@ -16,13 +16,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from msev_cli.errors import SimulationFailure
-
+from ...cache import check_kernels
+from ...errors import SimulationFailure
+from ...state import DA, DE, DR, N_INPUTS, N_STATES, PHI, THETA, U, V, W
 from . import aerosonde, integrate
-from . import aircraft_config as _config
+from . import config as _config
 from .linearize import airframe_jacobians, closed_loop_jacobians, discretize
 from .params import SATURATION, THROTTLE_REF, G
-from .state import DA, DE, DR, N_INPUTS, N_STATES, PHI, THETA, U, V, W
 from .trim import trim
 
 __all__ = ["Aircraft", "ForcesMoments"]
@@ -61,7 +61,7 @@ class Aircraft:
     """A configured 6-DOF aircraft (``kind: aircraft``).
 
     Build it with :meth:`from_config` or :func:`msev_cli.plant.load`. The state and input orders
-    are those of :mod:`msev_cli.plant.state`.
+    are those of :mod:`msev_cli.state`.
 
     Attributes
     ----------
@@ -86,6 +86,7 @@ class Aircraft:
     kind = "aircraft"
 
     def __init__(self, config, params, trim_point, sample_time=0.5):
+        check_kernels()  # numba's disk cache of the compiled model fresh, once per process
         self.config = config
         self.name = str(config["name"])
         self.params = params
@@ -245,7 +246,7 @@ class Aircraft:
 
     def closed_derivatives(self, t, x, u_cmd, wind=None):
         """``x' = f(t, x, u_cmd)`` with the lateral loop, the saturation and the thrust rule
-        closed (:func:`msev_cli.plant.integrate.closed_derivatives`).
+        closed (:func:`msev_cli.plant.aircraft.integrate.closed_derivatives`).
 
         Parameters
         ----------
@@ -268,7 +269,7 @@ class Aircraft:
         return out
 
     def step(self, t, x, u_cmd, wind=None, T=None, *, check=True):
-        """One sample: :func:`msev_cli.plant.integrate.step` with ``n_substeps(T)`` substeps.
+        """One sample: :func:`msev_cli.plant.aircraft.integrate.step` with ``n_substeps(T)`` substeps.
 
         Parameters
         ----------
@@ -365,7 +366,7 @@ class Aircraft:
 
     # ------------------------------------------------------------------ trim and linear models
     def trim(self, airspeed=None, altitude=None, gamma=0.0, t=0.0, *, method="exact"):
-        """Steady wings-level trim of the bare airframe (see :mod:`msev_cli.plant.trim`).
+        """Steady wings-level trim of the bare airframe (see :mod:`msev_cli.plant.aircraft.trim`).
 
         Parameters
         ----------
@@ -430,5 +431,5 @@ class Aircraft:
 
     @staticmethod
     def discretize(A, B, T):
-        """Exact zero-order-hold discretisation (see :func:`msev_cli.plant.linearize.discretize`)."""
+        """Exact zero-order-hold discretisation (see :func:`msev_cli.plant.aircraft.linearize.discretize`)."""
         return discretize(A, B, T)

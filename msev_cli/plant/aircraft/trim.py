@@ -31,11 +31,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares, root
 
-from msev_cli.errors import ConfigError
-
+from ...errors import ConfigError
+from ...state import DA, DE, DR, N_STATES, THETA, U, V, W, Z
 from .integrate import airframe_derivatives
 from .params import SATURATION
-from .state import DA, DE, DR, N_STATES, THETA, U, V, W, Z
 
 __all__ = ["TrimResult", "trim"]
 

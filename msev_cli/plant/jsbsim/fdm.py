@@ -43,8 +43,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import MsevError
-from . import state as st
+from ... import state as st
+from ...errors import MsevError
 
 __all__ = ["FT", "Flight", "TrimError", "inner_loops_xml", "sanitized_copy"]
 
@@ -248,7 +248,7 @@ class Flight:
     Parameters
     ----------
     section : dict
-        A ``kind: jsbsim`` section as :func:`msev_cli.plant.jsbsim_config.validate_plant`
+        A ``kind: jsbsim`` section as :func:`msev_cli.plant.jsbsim.config.validate_plant`
         returns it.
     T : float
         Sampling period [s]; one sample is ``T * rate`` JSBSim steps.
@@ -257,7 +257,7 @@ class Flight:
     def __init__(self, section, T):
         import jsbsim
 
-        from .jsbsim_config import aircraft_file
+        from .config import aircraft_file
 
         self.section, self.T = section, float(T)
         self.aircraft = section["aircraft"]

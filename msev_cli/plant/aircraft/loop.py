@@ -17,12 +17,12 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ..errors import SimulationFailure
-from ..validators import as_float, as_int, as_mapping
-from . import state as st
-from .aircraft_config import to_dict, validate_aircraft
-from .loop import LoopPlant
-from .presets import truth_section
+from ... import state as st
+from ...errors import SimulationFailure
+from ...validators import as_float, as_int, as_mapping
+from ..loop import LoopPlant
+from ..presets import truth_section
+from .config import to_dict, validate_aircraft
 
 __all__ = [
     "AircraftLoopPlant",
@@ -41,7 +41,7 @@ SECTIONS = ("trajectory", "nominal", "disturbance", "mismatch", "prior")
 
 
 def validate_plant(section, *, T=None, T_key="T"):
-    """Check an aircraft plant section (see :func:`msev_cli.plant.aircraft_config.validate_aircraft`)
+    """Check an aircraft plant section (see :func:`msev_cli.plant.aircraft.config.validate_aircraft`)
     and return it as a plain dict."""
     validate_aircraft(section, T=T, T_key=T_key)
     return to_dict(section)
@@ -51,9 +51,9 @@ def validate(cfg: Mapping) -> dict:
     """The kind's sections of a composed configuration whose ``T`` is already checked, each
     checked and normalised: ``plant``, ``truth``, ``trajectory``, ``nominal``, ``disturbance``,
     ``mismatch`` and ``prior``."""
-    from .. import disturbances
-    from ..nominal.settings import validate as validate_nominal
-    from ..trajectory.settings import validate as validate_trajectory
+    from ... import disturbances
+    from ...nominal.settings import validate as validate_nominal
+    from ...trajectory.settings import validate as validate_trajectory
 
     T = cfg["T"]
     out = {"plant": validate_plant(cfg["plant"], T=T)}
@@ -96,8 +96,8 @@ def default_samples(cfg: Mapping):
 
 
 def from_config(section, *, T=0.5):
-    """The :class:`~msev_cli.plant.aircraft.Aircraft` of a validated section."""
-    from .aircraft import Aircraft
+    """The :class:`~msev_cli.plant.aircraft.model.Aircraft` of a validated section."""
+    from .model import Aircraft
 
     return Aircraft.from_config(section, T=T)
 
@@ -134,7 +134,7 @@ def prepare(config, progress=False):
     kept for the process (keyed by the content of :data:`PREPARED_FROM` and ``model.order``), and
     returned again for the same configuration; nothing in it is changed by a run.
     """
-    from ..cache import content_key
+    from ...cache import content_key
 
     key = content_key([config.get(k) for k in PREPARED_FROM] + [config["model"]["order"]])
     if key not in _PREPARED:
@@ -145,9 +145,9 @@ def prepare(config, progress=False):
 
 
 def _prepare(config, progress):
-    from .. import prior
-    from ..nominal import cache_key, load_or_compute_nominal
-    from ..trajectory import Trajectory
+    from ... import prior
+    from ...trajectory import Trajectory
+    from .nominal import cache_key, load_or_compute_nominal
 
     T, K, N = config["T"], config["samples"], config["horizon"]
     model = from_config(config["plant"], T=T)
@@ -182,7 +182,7 @@ def _prepare(config, progress):
 
 def build(config, progress=False):
     """The :class:`AircraftLoopPlant` of a validated configuration, with its log groups."""
-    from ..disturbances import turbulence_factory
+    from ...disturbances import turbulence_factory
 
     ref = prepare(config, progress)
     turbulence = turbulence_factory(config["disturbance"], config["T"])
@@ -204,12 +204,12 @@ def build(config, progress=False):
     return plant
 
 
-#: The calm wind of :func:`~msev_cli.plant.integrate.loop_step` (read, never written).
+#: The calm wind of :func:`~msev_cli.plant.aircraft.integrate.loop_step` (read, never written).
 _CALM = np.zeros(3)
 
 
 def _step_memory(K):
-    """An empty memory of K steps for :func:`~msev_cli.plant.integrate.loop_step`."""
+    """An empty memory of K steps for :func:`~msev_cli.plant.aircraft.integrate.loop_step`."""
     return np.zeros((K, 2 * st.N_STATES + st.N_INPUTS)), np.zeros(K, dtype=bool)
 
 
@@ -246,7 +246,7 @@ class AircraftLoopPlant(LoopPlant):
         self.theta_prior = None
         self._first_gust = None
         self._notes = []
-        #: (memory, known) of :func:`~msev_cli.plant.integrate.loop_step`: the calm, uncorrected
+        #: (memory, known) of :func:`~msev_cli.plant.aircraft.integrate.loop_step`: the calm, uncorrected
         #: steps, the open loop's flight, the same for every seed, integrated once per process
         self.step_memory = None
         self._failed = np.empty(st.N_STATES)
@@ -297,7 +297,7 @@ class AircraftLoopPlant(LoopPlant):
 
     def domain_failure(self, k, code):
         """The :class:`~msev_cli.errors.SimulationFailure` of sample k, whose end state (step
-        k + 1) left the domain with the :func:`~msev_cli.plant.integrate.domain_error` ``code``."""
+        k + 1) left the domain with the :func:`~msev_cli.plant.aircraft.integrate.domain_error` ``code``."""
         return SimulationFailure(k + 1, self.aircraft.domain_reason(code, self._failed))
 
     def compiled_args(self):
@@ -324,7 +324,7 @@ class AircraftLoopPlant(LoopPlant):
     def finish_case(self, arrays, metrics):
         """``z_meas`` = y + Z_ref (the measured altitude), and the agreement of the case's
         ARMAX time constant with the linearised model's (Fig. 14), for a model-based case."""
-        from ..metrics import time_constant_agreement
+        from ...metrics import time_constant_agreement
 
         arrays["z_meas"] = arrays["y"] + arrays["z_ref"]
         if "time_constant" in arrays:

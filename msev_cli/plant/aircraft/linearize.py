@@ -1,7 +1,7 @@
 """Linearisation of the 12th-order model and its exact zero-order-hold discretisation.
 
 The Jacobians take the arguments of the right-hand sides they differentiate, in the plant's
-calling convention ``(t, x, u, params, ...)`` (:mod:`msev_cli.plant.integrate`):
+calling convention ``(t, x, u, params, ...)`` (:mod:`msev_cli.plant.aircraft.integrate`):
 :func:`airframe_jacobians` ``(t, x, u, params, throttle, wind)`` and
 :func:`closed_loop_jacobians` ``(t, x, u_cmd, params, wind)``.
 
@@ -18,7 +18,7 @@ both are explicit functions of the state, so their Jacobians are exact too.
 import numpy as np
 import scipy.linalg
 
-from ..cache import drop_stale_kernels
+from ...state import DA, DE, DR, N_INPUTS, N_STATES, PHI, P, R, U, V, W, Y
 from .integrate import airframe_derivatives, applied_inputs, ground_track_rate, lateral_loop
 from .jit import plant_kernel
 from .params import (
@@ -38,7 +38,6 @@ from .params import (
     THRUST_RULE,
     THRUST_RULES,
 )
-from .state import DA, DE, DR, N_INPUTS, N_STATES, PHI, P, R, U, V, W, Y
 
 __all__ = ["airframe_jacobians", "closed_loop_jacobians", "discretize"]
 
@@ -111,7 +110,7 @@ def closed_loop_jacobians(t, x, u_cmd, params, wind=None):
 
     The applied inputs are ``delta = sat(u_cmd + K_lat(x))`` and
     ``delta_t = clip(throttle_ref + k (airspeed_ref - Va(x)))``
-    (:func:`msev_cli.plant.integrate.applied_inputs`). With the bare Jacobians ``A``, ``B``,
+    (:func:`msev_cli.plant.aircraft.integrate.applied_inputs`). With the bare Jacobians ``A``, ``B``,
     ``b_t``: ``A_cl = A + B S dK_lat/dx + b_t s_t d(delta_t)/dx`` and ``B_cl = B S``, where ``S``
     and ``s_t`` are 1 on the unsaturated channels and 0 on the saturated ones (the derivative of
     the clip, taken as 0 on its boundary).
@@ -199,7 +198,7 @@ def discretize(A, B, T):
         B = B[:, None]
     n, m = B.shape
     if not T > 0:
-        from msev_cli.errors import ConfigError
+        from ...errors import ConfigError
 
         raise ConfigError("T", T, "sampling period must be > 0 s")
     big = np.zeros((n + m, n + m))
@@ -210,4 +209,3 @@ def discretize(A, B, T):
 
 
 # numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
-drop_stale_kernels(_complex_step)

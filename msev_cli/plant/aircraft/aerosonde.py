@@ -5,20 +5,20 @@ Practice* (Princeton University Press, 2012), as published in the book's public 
 nonlinear lift with a sigmoid blend to a flat plate past stall, a drag polar, and a propeller
 driven by a DC motor whose speed solves a quadratic. The numbers live in
 ``conf/plant/aerosonde.yaml``; this module only reads them from the parameter vector
-(:mod:`msev_cli.plant.params`).
+(:mod:`msev_cli.plant.aircraft.params`).
 
 Everything here is airframe-specific; the rigid-body equations are in
-:mod:`msev_cli.plant.rigid_body`. Another airframe needs a new config and, at most, a new module
+:mod:`msev_cli.plant.aircraft.rigid_body`. Another airframe needs a new config and, at most, a new module
 like this one.
 
 The functions are written without ``abs``, ``min`` or comparisons on the state so that numba also
-compiles them for complex arguments: :mod:`msev_cli.plant.linearize` differentiates them by the
+compiles them for complex arguments: :mod:`msev_cli.plant.aircraft.linearize` differentiates them by the
 complex-step method.
 """
 
 import numpy as np
 
-from ..cache import drop_stale_kernels
+from ...state import P, Q, R, U, V, W, Z
 from .jit import plant_kernel
 from .params import (
     AR,
@@ -74,7 +74,6 @@ from .params import (
     C,
     S,
 )
-from .state import P, Q, R, U, V, W, Z
 
 __all__ = ["air_data", "density", "forces_moments", "propeller"]
 
@@ -189,7 +188,7 @@ def forces_moments(x, delta_a, delta_e, delta_r, params, delta_t, wind):
     """Aerodynamic and propulsive forces and moments in body axes, without gravity.
 
     The arguments are in the order of the plant's right-hand sides (``(t, x, u, params,
-    throttle, wind)``, see :mod:`msev_cli.plant.integrate`) without the time, which the forces
+    throttle, wind)``, see :mod:`msev_cli.plant.aircraft.integrate`) without the time, which the forces
     do not depend on; ``u`` is given as its three deflections so that the complex-step
     linearisation can perturb each one.
 
@@ -206,7 +205,7 @@ def forces_moments(x, delta_a, delta_e, delta_r, params, delta_t, wind):
     delta_a, delta_e, delta_r : float
         Applied surface deflections [rad] (no saturation here).
     params : ndarray
-        Parameter vector (:mod:`msev_cli.plant.params`).
+        Parameter vector (:mod:`msev_cli.plant.aircraft.params`).
     delta_t : float
         Throttle in [0, 1].
     wind : ndarray, shape (3,)
@@ -284,4 +283,3 @@ def forces_moments(x, delta_a, delta_e, delta_r, params, delta_t, wind):
 
 
 # numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
-drop_stale_kernels(forces_moments)

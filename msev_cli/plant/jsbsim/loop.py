@@ -1,8 +1,8 @@
 """A JSBSim aircraft as a plant kind (``kind: jsbsim``): the true aircraft in the loop of Fig. 1.
 
 The *model* (the ``plant`` section: a JSBSim aircraft and its preset, ``conf/plant/jsbsim.yaml``)
-gives the nominal control of eq. (31) (:mod:`~msev_cli.plant.jsbsim_nominal`), the prior ARMAX
-model and the linearised time constants (:mod:`~msev_cli.plant.jsbsim_prior`). The *truth* that
+gives the nominal control of eq. (31) (:mod:`~msev_cli.plant.jsbsim.nominal`), the prior ARMAX
+model and the linearised time constants (:mod:`~msev_cli.plant.jsbsim.prior`). The *truth* that
 the loop flies is the same aircraft with the ``mismatch``: a point mass of (mass_scale − 1) × its
 mass, an altitude offset at the start and JSBSim's own fuel burn (the model's fuel is frozen);
 or the aircraft that ``truth`` gives (a mapping of plant keys merged over the model's, for
@@ -23,13 +23,13 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ..validators import as_mapping
-from . import state as st
-from .aircraft_loop import validate_prior
-from .jsbsim_config import resolve_preset, validate_mismatch
-from .jsbsim_config import validate_plant as _validate_section
-from .loop import LoopPlant
-from .presets import truth_section
+from ... import state as st
+from ...validators import as_mapping
+from ..aircraft.loop import validate_prior
+from ..loop import LoopPlant
+from ..presets import truth_section
+from .config import resolve_preset, validate_mismatch
+from .config import validate_plant as _validate_section
 
 __all__ = ["JSBSimLoopPlant", "SECTIONS", "build", "default_samples", "from_config",
            "trajectory_section", "validate", "validate_plant"]  # fmt: skip
@@ -39,7 +39,7 @@ SECTIONS = ("trajectory", "nominal", "disturbance", "mismatch", "prior")
 
 
 def validate_plant(section, *, T=None, T_key="T", key="plant"):
-    """Check a ``kind: jsbsim`` section (:func:`msev_cli.plant.jsbsim_config.validate_plant`)."""
+    """Check a ``kind: jsbsim`` section (:func:`msev_cli.plant.jsbsim.config.validate_plant`)."""
     return _validate_section(section, T=T, T_key=T_key, key=key)
 
 
@@ -72,9 +72,9 @@ def validate(cfg: Mapping) -> dict:
     """The kind's sections of a composed configuration whose ``T`` is checked, each checked and
     normalised: ``plant``, ``truth``, ``trajectory`` (the preset's), ``nominal`` (bounds: the
     plant's elevator bounds unless given), ``disturbance``, ``mismatch`` and ``prior``."""
-    from .. import disturbances
-    from ..nominal.settings import validate as validate_nominal
-    from ..trajectory.settings import validate as validate_trajectory
+    from ... import disturbances
+    from ...nominal.settings import validate as validate_nominal
+    from ...trajectory.settings import validate as validate_trajectory
 
     T = cfg["T"]
     out = {"plant": validate_plant(cfg["plant"], T=T)}
@@ -97,8 +97,8 @@ def default_samples(cfg: Mapping):
 
 
 def from_config(section, *, T=0.5):
-    """A :class:`~msev_cli.plant.jsbsim_fdm.Flight` of a validated section, loaded, untrimmed."""
-    from .jsbsim_fdm import Flight
+    """A :class:`~msev_cli.plant.jsbsim.fdm.Flight` of a validated section, loaded, untrimmed."""
+    from .fdm import Flight
 
     return Flight(section, T)
 
@@ -106,10 +106,10 @@ def from_config(section, *, T=0.5):
 def prepare(config, progress=False):
     """Trajectory, nominal control, prior model and linearisation of the model aircraft, and the
     model's trim (which the truth starts from). Returns a dict of them."""
-    from ..errors import SimulationFailure
-    from ..trajectory import Trajectory
-    from .jsbsim_nominal import load_or_compute_nominal, model_flight
-    from .jsbsim_prior import load_or_compute
+    from ...errors import SimulationFailure
+    from ...trajectory import Trajectory
+    from .nominal import load_or_compute_nominal, model_flight
+    from .prior import load_or_compute
 
     T, K, N = config["T"], config["samples"], config["horizon"]
     section, cache_dir = config["plant"], config.get("cache_dir")
@@ -132,7 +132,7 @@ def build(config, progress=False):
     """The :class:`JSBSimLoopPlant` of a validated configuration, with its log groups."""
     from importlib.metadata import version
 
-    from ..disturbances import turbulence_factory
+    from ...disturbances import turbulence_factory
 
     ref = prepare(config, progress)
     turbulence = turbulence_factory(config["disturbance"], config["T"])
@@ -207,7 +207,7 @@ class JSBSimLoopPlant(LoopPlant):
         """A fresh truth: trimmed by JSBSim at its own mass (the point mass on), altitude0 +
         altitude_offset, then flying the model's trimmed commands, so that it starts near its
         equilibrium (engine, actuators) and deviates through the mismatch only."""
-        from .jsbsim_fdm import Flight
+        from .fdm import Flight
 
         flight = Flight(self.section, self.T)
         flight.x_origin = self.ref["trajectory"].x0
@@ -239,8 +239,8 @@ class JSBSimLoopPlant(LoopPlant):
         return float(self._x[k, st.Z] - self._z_ref[k])
 
     def apply(self, k, du):
-        from ..errors import SimulationFailure
-        from .jsbsim_fdm import DOMAIN_REASONS
+        from ...errors import SimulationFailure
+        from .fdm import DOMAIN_REASONS
 
         flight = self.flight
         lo, hi = self.bounds
@@ -281,7 +281,7 @@ class JSBSimLoopPlant(LoopPlant):
     def finish_case(self, arrays, metrics):
         """``z_meas`` = y + Z_ref, and the agreement of the case's ARMAX time constant with the
         linearised model's (Fig. 14), for a model-based case."""
-        from ..metrics import time_constant_agreement
+        from ...metrics import time_constant_agreement
 
         arrays["z_meas"] = arrays["y"] + arrays["z_ref"]
         if "time_constant" in arrays:

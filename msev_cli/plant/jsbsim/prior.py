@@ -10,7 +10,7 @@ model and the linearised time constants of Fig. 14, cached next to the nominal c
   longitude, altitude; inputs: throttle, aileron, elevator, rudder), with msev's inner loops and
   the aircraft's flight-control system closed, as they are in the loop. The time constant of the
   dominant mode that the elevator excites in the altitude
-  (:func:`msev_cli.plant.time_constants.dominant_time_constant_continuous`) is held until the
+  (:func:`msev_cli.time_constants.dominant_time_constant_continuous`) is held until the
   next point. Up to two linearisations run at a time (the machine's cores), beside the flight.
 """
 
@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import state as st
+from ... import state as st
 
 __all__ = ["identify_prior", "linearized_time_constants", "load_or_compute", "replay"]
 
@@ -30,7 +30,7 @@ def replay(section, trajectory, T, elevator, on_sample=None):
     """The states of the model flying the elevator commands ``elevator`` (P,) from its trim:
     (P+1, 12), NaN after a sample that left the domain. ``on_sample(k, flight)`` is called at
     each sample k before it is flown."""
-    from .jsbsim_nominal import model_flight
+    from .nominal import model_flight
 
     flight = model_flight(section, trajectory, T)
     P = len(elevator)
@@ -49,7 +49,7 @@ def replay(section, trajectory, T, elevator, on_sample=None):
 def identify_prior(section, trajectory, T, nominal, order, samples, dither_std, seed=0, p0=1000.0):
     """The prior [a, b, d] from a dithered flight of the JSBSim model (see the module docstring);
     the dither is clipped to ``plant.elevator_bounds``."""
-    from ..prior import dithered_inputs, prior_from_flight
+    from ...prior import dithered_inputs, prior_from_flight
 
     lo, hi = section["elevator_bounds"]
     u = dithered_inputs(nominal, samples, dither_std, seed, lo, hi)
@@ -60,7 +60,7 @@ def identify_prior(section, trajectory, T, nominal, order, samples, dither_std, 
 def time_constant_of(linearization):
     """The dominant time constant [s] of a linearisation ``(A, B, x_names, u_names)`` from
     the elevator (``DeCmd``) to the altitude (``Alt``); NaN for a failed one."""
-    from .time_constants import dominant_time_constant_continuous
+    from ...time_constants import dominant_time_constant_continuous
 
     if linearization is None:
         return np.nan
@@ -80,14 +80,14 @@ def linearized_time_constants(section, trajectory, T, nominal, stride, jobs=None
     points : ndarray (P,)
         The samples that were linearised.
     """
-    from ..parallel import cores
+    from ...parallel import cores
 
     jobs = max(1, min(2, cores())) if jobs is None else jobs
     K = len(nominal.u)
     pending, found = deque(), {}
 
     def collect(limit):
-        from .jsbsim_fdm import Flight
+        from .fdm import Flight
 
         while len(pending) > limit:
             k, handle = pending.popleft()
@@ -113,11 +113,11 @@ def load_or_compute(section, trajectory, T, nominal, nominal_key, order, setting
 
     Returns ``(theta_prior, time_constant, points, cache_hit)``.
     """
-    from ..cache import atomic_savez, code_fingerprint, content_key, load_npz
+    from ...cache import atomic_savez, code_fingerprint, content_key, load_npz
 
-    here = Path(__file__).resolve().parent
-    code = code_fingerprint([here / "jsbsim_prior.py", here.parent / "prior.py",
-                             here.parent / "estimation.py", here / "time_constants.py"])  # fmt: skip
+    top = Path(__file__).resolve().parents[2]  # msev_cli/
+    code = code_fingerprint([Path(__file__).resolve(), top / "prior.py", top / "estimation.py",
+                             top / "time_constants.py"])  # fmt: skip
     stride = section["linearization"]["stride"]
     payload = {"format": 1, "kind": "jsbsim", "nominal": nominal_key, "code": code, "T": T,
                "order": order, "stride": stride, **settings}  # fmt: skip

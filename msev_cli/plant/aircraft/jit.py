@@ -5,7 +5,7 @@ infinity or a NaN, as in NumPy, instead of the check before every division that 
 model needs to raise :class:`ZeroDivisionError`. The right-hand side divides about twenty
 times (docs/benchmarks.md measures the gain); the results are bitwise those of Python's error
 model wherever no divisor is zero. A non-finite state is caught by
-:func:`msev_cli.plant.integrate.domain_error` and recorded as the model's domain left, where a
+:func:`msev_cli.plant.aircraft.integrate.domain_error` and recorded as the model's domain left, where a
 ZeroDivisionError would have stopped the run.
 """
 

@@ -1,8 +1,8 @@
 """Layout of the float64 parameter vector that the compiled plant functions read.
 
-:class:`msev_cli.plant.aircraft.Aircraft` builds the vector from the ``plant`` config section
-(:func:`pack`); the numba functions in :mod:`~msev_cli.plant.aerosonde`,
-:mod:`~msev_cli.plant.rigid_body` and :mod:`~msev_cli.plant.integrate` index it with the
+:class:`msev_cli.plant.aircraft.model.Aircraft` builds the vector from the ``plant`` config section
+(:func:`pack`); the numba functions in :mod:`~msev_cli.plant.aircraft.aerosonde`,
+:mod:`~msev_cli.plant.aircraft.rigid_body` and :mod:`~msev_cli.plant.aircraft.integrate` index it with the
 constants below, which numba freezes at compile time.
 
 .. note::

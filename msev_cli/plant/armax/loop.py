@@ -12,10 +12,10 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from ..errors import ConfigError
-from ..validators import as_float, as_float_list
-from .loop import LoopPlant
-from .presets import truth_section
+from ...errors import ConfigError
+from ...validators import as_float, as_float_list
+from ..loop import LoopPlant
+from ..presets import truth_section
 
 __all__ = ["ArmaxPlant", "build", "default_samples", "from_config", "validate", "validate_plant"]
 
@@ -91,7 +91,7 @@ class ArmaxPlant(LoopPlant):
         self.a, self.b, self.d = (np.asarray(v, dtype=float) for v in (a, b, d))
         self.noise_std = float(noise_std)
         self.excitation_std = float(excitation_std)
-        from ..innovations import observer_form  # compiled: loaded with the plant, not with
+        from ...innovations import observer_form  # compiled: loaded with the plant, not with
         # the validation of a configuration
 
         self.phi, self.psi, self.gamma, self.h = observer_form(self.a, self.b, self.d)

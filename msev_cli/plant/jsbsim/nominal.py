@@ -2,7 +2,7 @@
 
 At each sample k the model aircraft (trimmed by JSBSim, fuel frozen by default) is at the
 nominal state x(kT). A candidate elevator command δE, held over the N samples k … k+N−1, is
-flown in a forked copy of the process (:meth:`~msev_cli.plant.jsbsim_fdm.Flight.predict`), which
+flown in a forked copy of the process (:meth:`~msev_cli.plant.jsbsim.fdm.Flight.predict`), which
 sends back X and Z at (k+N)T: the deflection is Z − Z_nom. The search over δE is
 :func:`msev_cli.nominal.search.cost_search` (the same methods, tolerances and infeasibility rule
 as on msev's own aircraft; ``secant`` by default here, since every evaluation is a flight of N
@@ -24,11 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..nominal.result import check_feasibility, finished_result
-from ..nominal.search import _progress_bar, cost_search
-from ..nominal.store import load_or_compute, plain, search_key
-from . import state as st
-from .jsbsim_fdm import DOMAIN_REASONS, Flight
+from ... import state as st
+from ...nominal.result import check_feasibility, finished_result
+from ...nominal.search import _progress_bar, cost_search
+from ...nominal.store import load_or_compute, plain, search_key
+from .fdm import DOMAIN_REASONS, Flight
 
 __all__ = ["cache_key", "load_or_compute_nominal", "model_flight", "run_search"]
 
@@ -52,7 +52,7 @@ def run_search(section, trajectory, T, samples, horizon, cfg, progress=False):
         As :func:`msev_cli.nominal.search.run_search` returns it; ``u`` holds the commands
         ``[δA, δE, δR]`` (``fcs/*-cmd-norm``), δA = δR = 0 (msev's lateral loop adds its own).
     """
-    from ..trajectory.path import z_nom_eval
+    from ...trajectory.path import z_nom_eval
 
     K, N = samples, horizon
     flight = model_flight(section, trajectory, T)
@@ -105,7 +105,7 @@ def run_search(section, trajectory, T, samples, horizon, cfg, progress=False):
 
 def _aircraft_files_hash(section):
     """SHA-256 of the aircraft's directory (every file, by name and content)."""
-    from .jsbsim_config import aircraft_file
+    from .config import aircraft_file
 
     folder = aircraft_file(section["aircraft"], section["aircraft_dir"]).parent
     h = hashlib.sha256()
@@ -120,10 +120,10 @@ def plant_identity(section):
     files, the jsbsim version and the code of msev's JSBSim modules."""
     from importlib.metadata import version
 
-    from ..cache import code_fingerprint
+    from ...cache import code_fingerprint
 
     here = Path(__file__).resolve().parent
-    code = code_fingerprint(sorted(here.glob("jsbsim_*.py")))
+    code = code_fingerprint(sorted(here.glob("*.py")))
     return {"section": plain(section), "files": _aircraft_files_hash(section),
             "jsbsim": version("jsbsim"), "code": code}  # fmt: skip
 

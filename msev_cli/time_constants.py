@@ -183,7 +183,7 @@ def armax_time_constant(a, T, *, zero_tol=DEFAULT_ZERO_TOL, return_pole=False):
         Only with ``return_pole=True``.
     """
     if not T > 0:
-        from msev_cli.errors import ConfigError
+        from .errors import ConfigError
 
         raise ConfigError("T", T, "sampling period must be > 0 s")
     a = np.asarray(a, dtype=float)

@@ -19,8 +19,8 @@ import importlib.util
 from collections.abc import Mapping
 from pathlib import Path
 
-from ..errors import ConfigError
-from ..validators import as_bool, as_choice, as_float, as_float_list, as_int, as_mapping
+from ...errors import ConfigError
+from ...validators import as_bool, as_choice, as_float, as_float_list, as_int, as_mapping
 
 __all__ = [
     "KEYS",

@@ -3,9 +3,9 @@
 :func:`validate_aircraft` checks every key of a ``kind: aircraft`` section before any work and
 raises :class:`msev_cli.errors.ConfigError` naming the key as the user types it (``plant.mass``,
 ``plant.inertia.Jxz``, or ``truth.mass`` for the true plant's section, ...). It is the one check
-of the section: the run schema calls it once (:func:`msev_cli.plant.aircraft_loop.validate`) and
-keeps the plain dict it returns, and :meth:`msev_cli.plant.aircraft.Aircraft.from_config` trusts
-that. :func:`pack` turns a valid section into the float64 vector of :mod:`msev_cli.plant.params`.
+of the section: the run schema calls it once (:func:`msev_cli.plant.aircraft.loop.validate`) and
+keeps the plain dict it returns, and :meth:`msev_cli.plant.aircraft.model.Aircraft.from_config` trusts
+that. :func:`pack` turns a valid section into the float64 vector of :mod:`msev_cli.plant.aircraft.params`.
 """
 
 import math
@@ -13,9 +13,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from msev_cli.errors import ConfigError
-
-from ..validators import as_finite
+from ...errors import ConfigError
+from ...validators import as_finite
 from . import params as layout
 
 __all__ = ["PREFIX", "check_sample_time", "pack", "to_dict", "validate_aircraft"]

@@ -1,11 +1,11 @@
 """The compiled objective of eq. (31): hold δE over N samples, return the deflection of Z.
 
 Every function here is ``numba.njit(cache=True)``; they call the plant's compiled
-:func:`msev_cli.plant.integrate.step` and the trajectory's compiled
+:func:`msev_cli.plant.aircraft.integrate.step` and the trajectory's compiled
 :func:`msev_cli.trajectory.path.z_nom_eval`, so that one cost evaluation runs without Python.
 
 Argument order. The prediction :func:`predict` is a multi-sample step of the plant and takes the
-plant's order ``(t, x, u, params, T, n_sub)`` (see :mod:`msev_cli.plant.integrate`), then the
+plant's order ``(t, x, u, params, T, n_sub)`` (see :mod:`msev_cli.plant.aircraft.integrate`), then the
 horizon. The objectives are functions of δE for an optimiser, so they take δE first, as SciPy's
 objectives ``f(x, *args)`` do, and then the same *prediction arguments* ``(t0, x0, params, T,
 n_sub, horizon)`` followed by the trajectory ``(table, mode)``. The searches take their own
@@ -17,15 +17,12 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..cache import drop_stale_kernels
-from ..plant import integrate as _integrate
-from ..plant import state as _st
-from ..trajectory.path import z_nom_eval
+from ... import state as _st
+from ...nominal.search import PENALTY
+from ...trajectory.path import z_nom_eval
+from . import integrate as _integrate
 
 __all__ = ["PENALTY", "deflection", "deflection_cost", "predict", "secant_search", "snap_to_bound"]
-
-#: Cost of a candidate whose prediction leaves the plant's domain (m²).
-PENALTY = 1.0e12
 
 
 @numba.njit(cache=True)
@@ -234,4 +231,3 @@ def secant_search(
 
 
 # numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
-drop_stale_kernels(deflection_cost)

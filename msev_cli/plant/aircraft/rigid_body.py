@@ -1,19 +1,18 @@
 """Flat-Earth rigid-body equations of motion, eqs. (14)-(25) as corrected in ERRATA.
 
 Nothing here depends on the airframe: the body forces and moments come in as arguments
-(:mod:`msev_cli.plant.aerosonde` computes them for the Aerosonde). References: Stevens & Lewis,
+(:mod:`msev_cli.plant.aircraft.aerosonde` computes them for the Aerosonde). References: Stevens & Lewis,
 *Aircraft Control and Simulation*, 2nd ed., sec. 1.7; Beard & McLain, *Small Unmanned Aircraft*,
 eqs. (3.14)-(3.17) and (3.13) for the inertia coefficients.
 
 The functions are generic in the scalar type (float or complex) so that the complex-step
-linearisation in :mod:`msev_cli.plant.linearize` can call them.
+linearisation in :mod:`msev_cli.plant.aircraft.linearize` can call them.
 """
 
 import numpy as np
 
-from ..cache import drop_stale_kernels
+from ...state import PHI, PSI, THETA, P, Q, R, U, V, W, X, Y, Z
 from .jit import plant_kernel
-from .state import PHI, PSI, THETA, P, Q, R, U, V, W, X, Y, Z
 
 __all__ = ["ground_velocity", "inertia_coefficients", "navigation", "rigid_body_derivatives"]
 
@@ -139,4 +138,3 @@ def rigid_body_derivatives(x, fx, fy, fz, l, m, n, mass, jx, jy, jz, jxz, g, out
 
 
 # numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
-drop_stale_kernels(rigid_body_derivatives)

@@ -19,13 +19,16 @@ Public, callable from other numba code:
   rule, the lateral inner loop and the saturation closed.
 - :func:`applied_inputs` ``(x, u_cmd, params, wind)``: the surfaces and throttle those apply.
 
-All are compiled by :data:`~msev_cli.plant.jit.plant_kernel`: the compiled code is stored in
+All are compiled by :data:`~msev_cli.plant.aircraft.jit.plant_kernel`: the compiled code is stored in
 ``__pycache__`` and reused by later runs.
 """
 
 import numpy as np
 
-from ..cache import drop_stale_kernels
+from ...state import DA, DE, DR, N_STATES, PHI, THETA, U, V, W
+from ...state import P as P_
+from ...state import R as R_
+from ...state import Y as Y_
 from .aerosonde import forces_moments
 from .dop853_tableau import A as _DOP_A
 from .dop853_tableau import B as _DOP_B
@@ -61,10 +64,6 @@ from .params import (
     G,
 )
 from .rigid_body import ground_velocity, rigid_body_derivatives
-from .state import DA, DE, DR, N_STATES, PHI, THETA, U, V, W
-from .state import P as P_
-from .state import R as R_
-from .state import Y as Y_
 
 __all__ = [
     "DOMAIN_ALPHA",
@@ -133,7 +132,7 @@ def _airframe_derivatives(t, x, delta_a, delta_e, delta_r, params, delta_t, wind
 def airframe_derivatives(t, x, u, params, throttle, wind, out):
     """Eq. (28): ``x' = f(t, x, u)`` of the bare airframe, forces of :mod:`.aerosonde`.
 
-    The same order and contract as :func:`msev_cli.plant.numpy_model.airframe_derivatives`, the
+    The same order and contract as :func:`msev_cli.plant.aircraft.numpy_model.airframe_derivatives`, the
     independent plain-numpy implementation, whose ``out`` is optional. The deflections are used
     as given (already saturated by the caller); no inner loop and no thrust rule act. Generic in
     the scalar type: ``x``, ``u``, ``throttle`` and ``out`` may be complex (complex-step
@@ -148,7 +147,7 @@ def airframe_derivatives(t, x, u, params, throttle, wind, out):
     u : ndarray, shape (3,)
         Applied surface deflections ``[delta_A, delta_E, delta_R]`` [rad], eq. (30).
     params : ndarray
-        Parameter vector (:mod:`msev_cli.plant.params`).
+        Parameter vector (:mod:`msev_cli.plant.aircraft.params`).
     throttle : float
         Throttle in [0, 1].
     wind : ndarray, shape (3,)
@@ -175,7 +174,7 @@ def _clip(value, bound):
 @plant_kernel
 def ground_track_rate(x):
     """``dY/dt``, the east component of the ground velocity [m/s] (eq. 24, via
-    :func:`~msev_cli.plant.rigid_body.ground_velocity`)."""
+    :func:`~msev_cli.plant.aircraft.rigid_body.ground_velocity`)."""
     return ground_velocity(x)[1]
 
 
@@ -257,7 +256,7 @@ def closed_derivatives(t, x, u_cmd, params, wind, out):
     """``x' = f(t, x, u_cmd)`` with the thrust rule, the lateral inner loop and the saturation
     closed: :func:`airframe_derivatives` of :func:`applied_inputs`.
 
-    The same order and contract as :func:`msev_cli.plant.numpy_model.closed_derivatives`.
+    The same order and contract as :func:`msev_cli.plant.aircraft.numpy_model.closed_derivatives`.
 
     Parameters
     ----------
@@ -286,7 +285,7 @@ def step(t, x, u_cmd, params, wind, T, n_sub):
     steps of the plant's integrator (``plant.integrator``).
 
     - ``dop853`` (the default): Dormand and Prince's eighth-order Runge-Kutta method, 12
-      right-hand sides a step (:mod:`msev_cli.plant.dop853_tableau`). Five steps per 0.5 s sample
+      right-hand sides a step (:mod:`msev_cli.plant.aircraft.dop853_tableau`). Five steps per 0.5 s sample
       (60 right-hand sides) are more accurate than 50 RK4 steps (200): docs/aircraft.md.
     - ``rk4``: the classical fourth-order method, 4 right-hand sides a step.
 
@@ -301,7 +300,7 @@ def step(t, x, u_cmd, params, wind, T, n_sub):
         and the thrust rule (as enabled in ``params``) act inside, continuously; every surface is
         saturated.
     params : ndarray
-        Parameter vector built by :class:`~msev_cli.plant.aircraft.Aircraft`.
+        Parameter vector built by :class:`~msev_cli.plant.aircraft.model.Aircraft`.
     wind : ndarray, shape (3,)
         Air-mass velocity in body axes [m/s], held over ``T``.
     T : float
@@ -527,4 +526,3 @@ def loop_step(k, du, x, u, nominal_u, saturated, params, wind, T, n_sub, remembe
 
 
 # numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).
-drop_stale_kernels(step)
