@@ -205,8 +205,8 @@ class RunResult:
     """Everything one run produces, ready for :func:`msev_cli.log.write_log`.
 
     ``groups`` are run-level datasets (HDF5 path -> array or (array, units)) and ``extra``
-    run-level group attributes, both from the plant; ``plant_kind`` is recorded as the log's root
-    attribute.
+    run-level group attributes, both from the plant; ``plant_kind`` and the plant's input
+    (``input_symbol``, ``input_units``) are recorded as the log's root attributes.
     """
 
     config: dict
@@ -215,6 +215,8 @@ class RunResult:
     groups: dict = field(default_factory=dict)
     extra: dict = field(default_factory=dict)
     plant_kind: str = ""
+    input_symbol: str = ""
+    input_units: str = ""
 
     @property
     def status(self):
@@ -261,7 +263,8 @@ def run(config, progress=False, compiled=False):
         )
     plant.finish_run(cases)
     time = np.arange(K) * config["T"]
-    return RunResult(config, time, cases, dict(plant.groups), dict(plant.attrs), plant.kind)
+    return RunResult(config, time, cases, dict(plant.groups), dict(plant.attrs), plant.kind,
+                     plant.input_symbol, plant.input_units)  # fmt: skip
 
 
 def log_contents(result: RunResult):
@@ -335,7 +338,12 @@ def write_run_log(result: RunResult, path, overrides=()):
         status=result.status,
         datasets=data,
         group_attrs=gattrs,
-        attrs={"overrides": list(overrides), "plant_kind": result.plant_kind},
+        attrs={
+            "overrides": list(overrides),
+            "plant_kind": result.plant_kind,
+            "input_symbol": result.input_symbol,
+            "input_units": result.input_units,
+        },  # fmt: skip
         error=error,
     )
     return error

@@ -12,6 +12,10 @@ A plant kind (``plant.kind`` in the configuration) is a module of this package, 
     before every job of a sweep.
 ``default_samples(cfg) -> int or None``
     The number of samples K when the configuration leaves ``samples`` null.
+``SAMPLE_FLOATS``
+    ``(per_case, per_run)``: the float64 values per sample that the kind keeps for each case
+    (its arrays and the random streams) and for the whole run (the nominal control, the
+    linearisation), for the memory estimate of :func:`msev_cli.memory.estimate`.
 ``build(config, progress=False) -> LoopPlant``
     The loop plant of a validated configuration: the *true* plant that the loop flies, with
     everything the run needs from the *model* (the nominal control, the prior).
@@ -42,7 +46,11 @@ class LoopPlant(ABC):
     kind : str
         The plant kind, recorded as the log's root attribute ``plant_kind``.
     output_units, input_units : str
-        Units of the output deviation y and of the input deviation u.
+        Units of the output deviation y and of the input deviation u; ``input_units`` is
+        recorded as the log's root attribute of that name.
+    input_symbol : str
+        The input's symbol in matplotlib's mathtext (``$\\delta_E$``), for the report's axes:
+        the log's root attribute ``input_symbol``.
     units : dict
         Units of the arrays of :meth:`arrays` (``"output"``/``"input"`` mean the two above).
     excitation_std : float
@@ -56,6 +64,7 @@ class LoopPlant(ABC):
     kind: str = ""
     output_units: str = "1"
     input_units: str = "1"
+    input_symbol: str = r"$u$"
     units: dict = {}
     #: standard deviation of the white excitation that the loop adds to the input
     excitation_std: float = 0.0

@@ -19,13 +19,22 @@ import numpy as np
 
 from ... import state as st
 from ...errors import SimulationFailure
-from ...validators import as_float, as_int, as_mapping
-from ..loop import LoopPlant
+from ...validators import as_float, as_mapping
+from ..flight import (
+    SAMPLE_FLOATS,
+    SECTIONS,
+    FlightLoopPlant,
+    log_groups,
+    prepare_stages,
+    validate_stages,
+)
+from ..flight import default_samples as _default_samples
 from ..presets import truth_section
 from .config import to_dict, validate_aircraft
 
 __all__ = [
     "AircraftLoopPlant",
+    "SAMPLE_FLOATS",
     "SECTIONS",
     "build",
     "default_samples",
@@ -35,9 +44,6 @@ __all__ = [
     "validate",
     "validate_plant",
 ]
-
-#: Sections the kind reads besides ``plant`` and ``truth``.
-SECTIONS = ("trajectory", "nominal", "disturbance", "mismatch", "prior")
 
 
 def validate_plant(section, *, T=None, T_key="T"):
@@ -51,17 +57,12 @@ def validate(cfg: Mapping) -> dict:
     """The kind's sections of a composed configuration whose ``T`` is already checked, each
     checked and normalised: ``plant``, ``truth``, ``trajectory``, ``nominal``, ``disturbance``,
     ``mismatch`` and ``prior``."""
-    from ... import disturbances
-    from ...nominal.settings import validate as validate_nominal
-    from ...trajectory.settings import validate as validate_trajectory
-
     T = cfg["T"]
     out = {"plant": validate_plant(cfg["plant"], T=T)}
     truth = truth_section(cfg.get("truth"), out["plant"])
     out["truth"] = None if truth is None else validate_aircraft(truth, T=T, key="truth")
-    out["trajectory"] = validate_trajectory(as_mapping("trajectory", cfg.get("trajectory")))
-    out["nominal"] = validate_nominal(as_mapping("nominal", cfg.get("nominal")))
-    out["disturbance"] = disturbances.validate(as_mapping("disturbance", cfg.get("disturbance")))
+    out.update(validate_stages(cfg, as_mapping("trajectory", cfg.get("trajectory")),
+                               as_mapping("nominal", cfg.get("nominal"))))  # fmt: skip
     mismatch = as_mapping("mismatch", cfg.get("mismatch"))
     mismatch["mass_scale"] = as_float(
         "mismatch.mass_scale", mismatch.get("mass_scale"), low=0.0, low_open=True
@@ -71,28 +72,12 @@ def validate(cfg: Mapping) -> dict:
         "mismatch.altitude_offset", mismatch.get("altitude_offset")
     )
     out["mismatch"] = mismatch
-    out["prior"] = validate_prior(cfg.get("prior"))
     return out
-
-
-def validate_prior(section):
-    """The ``prior`` section (the offline identification of the prior model, :mod:`msev_cli.prior`)
-    checked and normalised: ``samples`` ≥ 10, ``dither_std`` > 0, ``p0`` > 0 if given. Every
-    aircraft kind has it."""
-    prior = as_mapping("prior", section)
-    prior["samples"] = as_int("prior.samples", prior.get("samples"), minimum=10)
-    prior["dither_std"] = as_float(
-        "prior.dither_std", prior.get("dither_std"), low=0.0, low_open=True
-    )
-    if "p0" in prior:
-        prior["p0"] = as_float("prior.p0", prior["p0"], low=0.0, low_open=True)
-    return prior
 
 
 def default_samples(cfg: Mapping):
     """The trajectory's default length, ``trajectory.samples``."""
-    traj = cfg.get("trajectory")
-    return traj.get("samples") if isinstance(traj, Mapping) else None
+    return _default_samples(cfg.get("trajectory"))
 
 
 def from_config(section, *, T=0.5):
@@ -146,7 +131,6 @@ def prepare(config, progress=False):
 
 def _prepare(config, progress):
     from ... import prior
-    from ...trajectory import Trajectory
     from .nominal import cache_key, load_or_compute_nominal
 
     T, K, N = config["T"], config["samples"], config["horizon"]
@@ -155,26 +139,24 @@ def _prepare(config, progress):
     if truth is None:
         truth = true_aircraft_section(config["plant"], config["mismatch"])
     true = from_config(truth, T=T)
-    traj = Trajectory.from_config(config["trajectory"])
     cache_dir = config.get("cache_dir")
-    nominal, hit = load_or_compute_nominal(
-        model, traj, T, K, N, config["nominal"], cache_dir, progress=progress
-    )
-    if nominal.status == "failed":
-        raise SimulationFailure(nominal.failure_step or 0, f"nominal control: {nominal.failure}")
-    key = cache_key(model, traj, T, K, N, config["nominal"])
-    theta, tau, prior_hit = prior.load_or_compute(
-        model, nominal, key, T, config["model"]["order"], dict(config["prior"]), cache_dir
-    )
+
+    def nominal_of(traj):
+        nominal, hit = load_or_compute_nominal(
+            model, traj, T, K, N, config["nominal"], cache_dir, progress=progress
+        )
+        return nominal, hit, cache_key(model, traj, T, K, N, config["nominal"])
+
+    def prior_of(traj, nominal, key):
+        theta, tau, hit = prior.load_or_compute(
+            model, nominal, key, T, config["model"]["order"], dict(config["prior"]), cache_dir
+        )
+        return theta, tau, None, hit
+
     return {
+        **prepare_stages(config, nominal_of, prior_of),
         "model": model,
         "true": true,
-        "trajectory": traj,
-        "nominal": nominal,
-        "nominal_hit": hit,
-        "theta_prior": theta,
-        "time_constant": tau,
-        "prior_hit": prior_hit,
         # the steps AircraftLoopPlant remembers: x(k), u(k), x(k + 1) per step, and which are known
         "open_loop_steps": _step_memory(K),
     }
@@ -191,16 +173,7 @@ def build(config, progress=False):
     )
     plant.theta_prior = ref["theta_prior"]
     plant.step_memory = ref["open_loop_steps"]
-    nominal = ref["nominal"]
-    plant.groups = {
-        **nominal.groups("rad"),
-        "linearization/time_constant": (ref["time_constant"], "s"),
-        "prior/theta": (ref["theta_prior"], "1"),
-    }
-    plant.attrs = {
-        "nominal": {**nominal.attrs(), "cache_hit": bool(ref["nominal_hit"])},
-        "prior": {"cache_hit": bool(ref["prior_hit"]), **config["prior"]},
-    }
+    plant.groups, plant.attrs = log_groups(ref, plant.input_units, config["prior"])
     return plant
 
 
@@ -213,59 +186,34 @@ def _step_memory(K):
     return np.zeros((K, 2 * st.N_STATES + st.N_INPUTS)), np.zeros(K, dtype=bool)
 
 
-class AircraftLoopPlant(LoopPlant):
-    """The true aircraft in the loop of Fig. 1, tracking the nominal trajectory.
+class AircraftLoopPlant(FlightLoopPlant):
+    """The true aircraft in the loop of Fig. 1, tracking the nominal trajectory
+    (:class:`~msev_cli.plant.flight.FlightLoopPlant`).
 
-    The output is the altitude deviation y(k) = Z(k) − Z_ref(k), where Z_ref is the nominal
-    trajectory ``nominal.x[:, Z]`` that the nominal control produces on the model; the input
-    deviation is the elevator correction: δE(k) = δE_nom(k) + Δu(k), saturated at the airframe's
-    bound, with δA and δR left to the inner lateral loop. Gusts from ``turbulence_factory`` (a
-    callable taking the ``turbulence`` random stream) are held over each sample and enter
-    through the air-relative velocity.
-
-    Every case starts from (or holds) the prior model identified offline on the model aircraft
-    (:attr:`theta_prior`).
+    The input deviation is the elevator correction: δE(k) = δE_nom(k) + Δu(k), saturated at the
+    airframe's bound, with δA and δR left to the inner lateral loop. Gusts from
+    ``turbulence_factory`` (a callable taking the ``turbulence`` random stream) are held over
+    each sample and enter through the air-relative velocity.
     """
 
     kind = "aircraft"
-    output_units = "m"
     input_units = "rad"
-    units = {
-        "x": "SI (state order of eq. 29)",
-        "u": "input",
-        "saturated": "1",
-        "z_ref": "output",
-        "z_meas": "output",
-    }
 
     def __init__(self, aircraft, nominal, T, altitude_offset=0.0, turbulence_factory=None):
-        super().__init__()
-        self.aircraft, self.nominal, self.T = aircraft, nominal, float(T)
+        super().__init__(nominal, None, turbulence_factory)
+        self.aircraft, self.T = aircraft, float(T)
         self.altitude_offset = float(altitude_offset)
-        self.turbulence_factory = turbulence_factory
-        self.theta_prior = None
-        self._first_gust = None
-        self._notes = []
-        #: (memory, known) of :func:`~msev_cli.plant.aircraft.integrate.loop_step`: the calm, uncorrected
-        #: steps, the open loop's flight, the same for every seed, integrated once per process
+        #: (memory, known) of :func:`~msev_cli.plant.aircraft.integrate.loop_step`: the calm,
+        #: uncorrected steps, the open loop's flight, the same for every seed, integrated once
+        #: per process
         self.step_memory = None
         self._failed = np.empty(st.N_STATES)
 
-    def prior(self, order, adapts):
-        return self.theta_prior
-
     def start(self, samples, streams):
         K = samples
-        self._x = np.full((K + 1, st.N_STATES), np.nan)
+        self.allocate(K, streams)
         self._x[0] = self.nominal.x[0]
         self._x[0, st.Z] -= self.altitude_offset
-        self._u = np.full((K, st.N_INPUTS), np.nan)
-        self._gust = np.zeros((K, 3))
-        self._saturated = np.zeros(K, dtype=bool)
-        self._z_ref = self.nominal.x[: K + 1, st.Z]
-        self._turb = None
-        if self.turbulence_factory is not None:
-            self._turb = self.turbulence_factory(streams("turbulence"))
         from .integrate import loop_step  # compiled: loaded when a case starts, not to validate
 
         self._loop_step = loop_step
@@ -274,9 +222,6 @@ class AircraftLoopPlant(LoopPlant):
         calm = self._turb is None and self.step_memory is not None
         self._remember = calm and len(self.step_memory[1]) >= K
         self._memory = self.step_memory if self._remember else _step_memory(K)
-
-    def output(self, k):
-        return float(self._x[k, st.Z] - self._z_ref[k])
 
     def apply(self, k, du):
         wind = _CALM
@@ -307,41 +252,3 @@ class AircraftLoopPlant(LoopPlant):
             return None
         return (self._x, self._u, self.nominal.u, self._saturated, self._params, _CALM, self.T,
                 self._n_sub, self._remember, *self._memory, self._failed, self._z_ref)  # fmt: skip
-
-    def arrays(self):
-        K = len(self._u)
-        if self._first_gust is None:
-            self._first_gust = self._gust
-        if self._turb is not None:
-            self._notes += [n for n in self._turb.notes if n not in self._notes]
-        return {
-            "x": self._x,
-            "u": self._u,
-            "saturated": self._saturated.astype(np.float64),
-            "z_ref": self._z_ref[:K],
-        }
-
-    def finish_case(self, arrays, metrics):
-        """``z_meas`` = y + Z_ref (the measured altitude), and the agreement of the case's
-        ARMAX time constant with the linearised model's (Fig. 14), for a model-based case."""
-        from ...metrics import time_constant_agreement
-
-        arrays["z_meas"] = arrays["y"] + arrays["z_ref"]
-        if "time_constant" in arrays:
-            tau_lin = self.groups["linearization/time_constant"][0][: len(arrays["y"])]
-            metrics["time_constant_agreement"] = time_constant_agreement(
-                arrays["time_constant"], tau_lin
-            )
-
-    def finish_run(self, cases):
-        """The gusts of the first case, ``/disturbance/gust``, when there is turbulence, and the
-        turbulence model's notes (an altitude beyond its range), each logged once as one line
-        and recorded as the ``/disturbance`` attribute ``notes``."""
-        if self.turbulence_factory is not None and self._first_gust is not None:
-            self.groups["disturbance/gust"] = (self._first_gust, "m/s")
-        if self._notes:
-            import logging
-
-            for note in self._notes:
-                logging.getLogger("msev").warning("msev: note: %s", note)
-            self.attrs["disturbance"] = {**self.attrs.get("disturbance", {}), "notes": self._notes}

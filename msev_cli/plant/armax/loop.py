@@ -17,10 +17,15 @@ from ...validators import as_float, as_float_list
 from ..loop import LoopPlant
 from ..presets import truth_section
 
-__all__ = ["ArmaxPlant", "build", "default_samples", "from_config", "validate", "validate_plant"]
+__all__ = ["SAMPLE_FLOATS", "SECTIONS", "ArmaxPlant", "build", "default_samples", "from_config", "validate",
+           "validate_plant"]  # fmt: skip
 
 #: Sections the kind reads besides ``plant`` and ``truth``.
 SECTIONS = ()
+
+
+#: float64 values per sample: per case the output and the input's three series, nothing per run.
+SAMPLE_FLOATS = (1 + 3, 0)
 
 
 def validate_plant(section: Mapping, *, T=None, T_key="T", key="plant") -> dict:

@@ -25,17 +25,20 @@ import numpy as np
 
 from ... import state as st
 from ...validators import as_mapping
-from ..aircraft.loop import validate_prior
-from ..loop import LoopPlant
+from ..flight import (
+    SAMPLE_FLOATS,
+    SECTIONS,
+    FlightLoopPlant,
+    log_groups,
+    prepare_stages,
+    validate_stages,
+)
 from ..presets import truth_section
 from .config import resolve_preset, validate_mismatch
 from .config import validate_plant as _validate_section
 
-__all__ = ["JSBSimLoopPlant", "SECTIONS", "build", "default_samples", "from_config",
+__all__ = ["JSBSimLoopPlant", "SAMPLE_FLOATS", "SECTIONS", "build", "default_samples", "from_config",
            "trajectory_section", "validate", "validate_plant"]  # fmt: skip
-
-#: Sections the kind reads besides ``plant`` and ``truth``.
-SECTIONS = ("trajectory", "nominal", "disturbance", "mismatch", "prior")
 
 
 def validate_plant(section, *, T=None, T_key="T", key="plant"):
@@ -72,21 +75,14 @@ def validate(cfg: Mapping) -> dict:
     """The kind's sections of a composed configuration whose ``T`` is checked, each checked and
     normalised: ``plant``, ``truth``, ``trajectory`` (the preset's), ``nominal`` (bounds: the
     plant's elevator bounds unless given), ``disturbance``, ``mismatch`` and ``prior``."""
-    from ... import disturbances
-    from ...nominal.settings import validate as validate_nominal
-    from ...trajectory.settings import validate as validate_trajectory
-
     T = cfg["T"]
     out = {"plant": validate_plant(cfg["plant"], T=T)}
     out["truth"] = _truth(cfg, out["plant"], T)
-    out["trajectory"] = validate_trajectory(trajectory_section(cfg))
     nominal = as_mapping("nominal", cfg.get("nominal"))
     if nominal.get("bounds") is None:
         nominal["bounds"] = list(out["plant"]["elevator_bounds"])
-    out["nominal"] = validate_nominal(nominal)
-    out["disturbance"] = disturbances.validate(as_mapping("disturbance", cfg.get("disturbance")))
+    out.update(validate_stages(cfg, trajectory_section(cfg), nominal))
     out["mismatch"] = validate_mismatch(cfg.get("mismatch"))
-    out["prior"] = validate_prior(cfg.get("prior"))
     return out
 
 
@@ -106,26 +102,25 @@ def from_config(section, *, T=0.5):
 def prepare(config, progress=False):
     """Trajectory, nominal control, prior model and linearisation of the model aircraft, and the
     model's trim (which the truth starts from). Returns a dict of them."""
-    from ...errors import SimulationFailure
-    from ...trajectory import Trajectory
     from .nominal import load_or_compute_nominal, model_flight
     from .prior import load_or_compute
 
     T, K, N = config["T"], config["samples"], config["horizon"]
     section, cache_dir = config["plant"], config.get("cache_dir")
-    traj = Trajectory.from_config(config["trajectory"])
-    model = model_flight(section, traj, T)  # its trim: the truth's start (and a check of it)
-    nominal, hit, key = load_or_compute_nominal(
-        section, traj, T, K, N, config["nominal"], cache_dir, progress=progress
-    )
-    if nominal.status == "failed":
-        raise SimulationFailure(nominal.failure_step or 0, f"nominal control: {nominal.failure}")
-    theta, tau, points, prior_hit = load_or_compute(
-        section, traj, T, nominal, key, config["model"]["order"], dict(config["prior"]), cache_dir
-    )
-    return {"trajectory": traj, "nominal": nominal, "nominal_hit": hit, "theta_prior": theta,
-            "time_constant": tau, "points": points, "prior_hit": prior_hit,
-            "trim": model.trim_inputs, "mass": model.mass}  # fmt: skip
+    model = []
+
+    def nominal_of(traj):
+        model.append(model_flight(section, traj, T))  # its trim: the truth's start (and a check)
+        return load_or_compute_nominal(
+            section, traj, T, K, N, config["nominal"], cache_dir, progress=progress
+        )
+
+    def prior_of(traj, nominal, key):
+        return load_or_compute(section, traj, T, nominal, key, config["model"]["order"],
+                               dict(config["prior"]), cache_dir)  # fmt: skip
+
+    ref = prepare_stages(config, nominal_of, prior_of)
+    return {**ref, "trim": model[0].trim_inputs, "mass": model[0].mass}
 
 
 def build(config, progress=False):
@@ -141,17 +136,10 @@ def build(config, progress=False):
         config["plant"] if truth is None else truth, ref, config["T"], config["mismatch"],
         own_mismatch=truth is None, turbulence_factory=turbulence,
     )  # fmt: skip
-    nominal = ref["nominal"]
-    plant.groups = {
-        **nominal.groups("1"),
-        "linearization/time_constant": (ref["time_constant"], "s"),
-        "linearization/points": ref["points"],
-        "prior/theta": (ref["theta_prior"], "1"),
-    }
+    plant.groups, attrs = log_groups(ref, plant.input_units, config["prior"])
     trim = {f"trim_{k}": float(v) for k, v in ref["trim"].items() if not isinstance(v, dict)}
     plant.attrs = {
-        "nominal": {**nominal.attrs(), "cache_hit": bool(ref["nominal_hit"])},
-        "prior": {"cache_hit": bool(ref["prior_hit"]), **config["prior"]},
+        **attrs,
         "linearization": {
             "stride": int(config["plant"]["linearization"]["stride"]),
             "method": "jsbsim.FGLinearization",
@@ -168,40 +156,24 @@ def build(config, progress=False):
     return plant
 
 
-class JSBSimLoopPlant(LoopPlant):
-    """The true JSBSim aircraft in the loop of Fig. 1, tracking the nominal trajectory.
+class JSBSimLoopPlant(FlightLoopPlant):
+    """The true JSBSim aircraft in the loop of Fig. 1, tracking the nominal trajectory
+    (:class:`~msev_cli.plant.flight.FlightLoopPlant`).
 
-    The output is y(k) = Z(k) − Z_ref(k), Z_ref the nominal trajectory ``nominal.x[:, Z]`` that
-    the nominal control produces on the model; the input deviation is the elevator command's:
-    δE(k) = δE_nom(k) + Δu(k), clipped to ``plant.elevator_bounds``; msev's inner loops hold the
-    wings level and the airspeed. Each case flies a fresh truth, started from the model's trim.
+    The input deviation is the elevator command's: δE(k) = δE_nom(k) + Δu(k), clipped to
+    ``plant.elevator_bounds``; msev's inner loops hold the wings level and the airspeed. Each
+    case flies a fresh truth, started from the model's trim.
     """
 
     kind = "jsbsim"
-    output_units = "m"
     input_units = "1"
-    units = {
-        "x": "SI (state order of eq. 29)",
-        "u": "1",
-        "throttle": "1",
-        "mass": "kg",
-        "saturated": "1",
-        "z_ref": "output",
-        "z_meas": "output",
-    }
+    units = {**FlightLoopPlant.units, "throttle": "1", "mass": "kg"}
 
     def __init__(self, section, ref, T, mismatch, *, own_mismatch=True, turbulence_factory=None):
-        super().__init__()
+        super().__init__(ref["nominal"], ref["theta_prior"], turbulence_factory)
         self.section, self.ref, self.T, self.mismatch = section, ref, float(T), mismatch
-        self.nominal = ref["nominal"]
-        self.theta_prior = ref["theta_prior"]
-        self.turbulence_factory = turbulence_factory
         self.point_mass = (mismatch["mass_scale"] - 1.0) * ref["mass"] if own_mismatch else 0.0
         self.bounds = tuple(section["elevator_bounds"])
-        self._first_gust = None
-
-    def prior(self, order, adapts):
-        return self.theta_prior
 
     def _truth(self):
         """A fresh truth: trimmed by JSBSim at its own mass (the point mass on), altitude0 +
@@ -222,21 +194,11 @@ class JSBSimLoopPlant(LoopPlant):
     def start(self, samples, streams):
         K = samples
         self.flight = self._truth()
-        self._x = np.full((K + 1, st.N_STATES), np.nan)
+        self.allocate(K, streams)
         self._x[0] = self.flight.state()
-        self._u = np.full((K, st.N_INPUTS), np.nan)
         self._throttle = np.full(K, np.nan)
         self._mass = np.full(K + 1, np.nan)
         self._mass[0] = self.flight.mass
-        self._gust = np.zeros((K, 3))
-        self._saturated = np.zeros(K, dtype=bool)
-        self._z_ref = self.nominal.x[: K + 1, st.Z]
-        self._turb = None
-        if self.turbulence_factory is not None:
-            self._turb = self.turbulence_factory(streams("turbulence"))
-
-    def output(self, k):
-        return float(self._x[k, st.Z] - self._z_ref[k])
 
     def apply(self, k, du):
         from ...errors import SimulationFailure
@@ -265,32 +227,5 @@ class JSBSimLoopPlant(LoopPlant):
         self._mass[k + 1] = flight.mass
         return de - de_nom
 
-    def arrays(self):
-        K = len(self._u)
-        if self._first_gust is None:
-            self._first_gust = self._gust
-        return {
-            "x": self._x,
-            "u": self._u,
-            "throttle": self._throttle,
-            "mass": self._mass,
-            "saturated": self._saturated.astype(np.float64),
-            "z_ref": self._z_ref[:K],
-        }
-
-    def finish_case(self, arrays, metrics):
-        """``z_meas`` = y + Z_ref, and the agreement of the case's ARMAX time constant with the
-        linearised model's (Fig. 14), for a model-based case."""
-        from ...metrics import time_constant_agreement
-
-        arrays["z_meas"] = arrays["y"] + arrays["z_ref"]
-        if "time_constant" in arrays:
-            tau_lin = self.groups["linearization/time_constant"][0][: len(arrays["y"])]
-            metrics["time_constant_agreement"] = time_constant_agreement(
-                arrays["time_constant"], tau_lin
-            )
-
-    def finish_run(self, cases):
-        """The gusts of the first case, ``/disturbance/gust``, when there is turbulence."""
-        if self.turbulence_factory is not None and self._first_gust is not None:
-            self.groups["disturbance/gust"] = (self._first_gust, "m/s")
+    def extra_arrays(self):
+        return {"throttle": self._throttle, "mass": self._mass}
