@@ -2,7 +2,7 @@
 
 The section is validated once, by the run schema (through
 :func:`msev_cli.plant.aircraft.loop.validate`) or by
-:func:`msev_cli.nominal.search.compute_nominal` for plain arguments; the search, the cache key and
+:func:`msev_cli.plant.aircraft.nominal.compute_nominal` for plain arguments; the search, the cache key and
 the cache trust the dict :func:`validate` returns. This module loads neither numba nor SciPy, so
 that validating a configuration (before every job of a sweep) stays cheap.
 """

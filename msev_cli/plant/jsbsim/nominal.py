@@ -26,7 +26,7 @@ import numpy as np
 
 from ... import state as st
 from ...nominal.result import check_feasibility, finished_result
-from ...nominal.search import _progress_bar, cost_search
+from ...nominal.search import cost_search, progress_bar
 from ...nominal.store import load_or_compute, plain, search_key
 from .fdm import DOMAIN_REASONS, Flight
 
@@ -74,7 +74,7 @@ def run_search(section, trajectory, T, samples, horizon, cfg, progress=False):
     search = cost_search(cfg, deflection)
     code0 = flight.domain_error()
     fail_k, code = (0, code0) if code0 else (-1, 0)
-    with _progress_bar(K, progress, f"nominal N={N} ({section['aircraft']})") as bar:
+    with progress_bar(K, progress, f"nominal N={N} ({section['aircraft']})") as bar:
         for k in range(K if fail_k < 0 else 0):
             step[0] = k
             de, evals[k], npen, slope = search(guess, slope)
