@@ -141,8 +141,40 @@ def test_a_run_ends_with_a_table_of_its_cases_and_a_sweep_with_its_jobs(tmp_path
     assert max(len(line) for line in lines) <= 100
     sweep = msev("run", "-m", *SMALL, "seed=1,2", "hydra.sweep.dir=sw", cwd=tmp_path)
     assert sweep.returncode == 0, sweep.stderr
-    jobs = [line for line in sweep.stdout.split("\n") if line.startswith("model.order=2")]
-    assert len(jobs) == 2 and all("adaptive" in line and "open_loop" in line for line in jobs)
+    out = sweep.stdout.split("\n")
+    head = next(line for line in out if line.startswith("job "))
+    assert head.split()[1:] == ["adaptive", "fixed", "open_loop"]
+    jobs = [line.split() for line in out if line.startswith("model.order=2")]
+    assert len(jobs) == 2
+    for cells in jobs:
+        log = read_log(tmp_path / "sw" / cells[0] / "log.h5", data="metrics")
+        assert cells[1:] == [f"{float(log[f'metrics/{c}/rms_tracking_error']):.4g}"
+                             for c in ("adaptive", "fixed", "open_loop")]  # fmt: skip
+
+
+def test_the_sweep_summary_never_cuts_a_number_nor_drops_a_case():
+    """Issue 23 §8: with every law and long job labels the table continues in another block
+    instead of cutting its lines at 100 columns, and a long error is shortened at a word."""
+    import re
+
+    from msev_cli.cli.summary import JobRow, format_sweep
+
+    cases = ["adaptive", "fixed", "open_loop", "lqg", "lqg_fixed", "gmv", "gmv_fixed", "mv", "pid"]
+    error = "adaptive: step 12: " + "the airspeed 11.234 m/s is below the minimum 12.5 m/s " * 3
+    rows = [JobRow(f"+experiment=compare,seed={100 + i}", i != 2, error,
+                   {c: ("complete", 4.123456789 + 10 * i + j) for j, c in enumerate(cases)})
+            for i in range(4)]  # fmt: skip
+    text = format_sweep(rows)
+    lines = text.split("\n")
+    assert max(map(len, lines)) <= 100
+    heads = [line.split()[1:] for line in lines if line.startswith("job ")]
+    assert [c for head in heads for c in head] == cases  # every case, in order, once
+    numbers = re.findall(r"(?<![\w.])\d+\.\d+", text)
+    for i in range(4):
+        for j in range(len(cases)):
+            assert f"{4.123456789 + 10 * i + j:.4g}" in numbers
+    failed = [line for line in lines if ": failed: " in line]
+    assert len(failed) == 1 and failed[0].endswith(" …") and "m/s" in failed[0]
 
 
 def test_a_run_too_big_for_the_memory_stops_at_once_naming_samples(tmp_path, msev):

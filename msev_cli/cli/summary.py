@@ -1,9 +1,11 @@
 """What ``msev run`` prints at the end: a short table of the run, or of the sweep.
 
 A run: one line per case with its status, the RMS and maximum tracking error, the RMS correction
-and the Δu clips. A sweep: one line per job (up to :data:`JOB_LINES` jobs), else per case the mean,
-smallest and largest RMS tracking error over the jobs; then the failures. The text fits in 100
-columns; the full numbers are in the logs and in ``msev report``. It is printed on stdout, always
+and the Δu clips. A sweep: one row per job (up to :data:`JOB_LINES` jobs) with a column per case,
+else per case the mean, smallest and largest RMS tracking error over the jobs; then the
+failures. The text fits in :data:`WIDTH` columns: a table too wide for it continues in a block of
+the next columns, and a long message is shortened at a word, so that no number is ever cut and
+no case left out. The full numbers are in the logs and in ``msev report``. It is printed on stdout, always
 (the progress bars are what ``progress=false`` and a non-terminal silence).
 """
 
@@ -19,6 +21,18 @@ __all__ = ["JOB_LINES", "JobRow", "format_sweep", "run_summary", "sweep_summary"
 
 #: A sweep of more jobs than this is summarised per case instead of per job.
 JOB_LINES = 20
+
+#: The columns the summary fits in.
+WIDTH = 100
+
+
+def _clip(text, width=WIDTH):
+    """``text`` within ``width`` columns, shortened at the last space with an ellipsis."""
+    text = str(text)
+    if len(text) <= width:
+        return text
+    cut = text.rfind(" ", 0, width - 1)
+    return text[: cut if cut > 0 else width - 1].rstrip() + " …"
 
 
 def _value(log, case, name):
@@ -56,7 +70,9 @@ def run_summary(log):
                 f"{_num(_value(log, case, 'rms_correction')) + ' ' + in_unit:>11} "
                 f"{str(clips) + share:>16}")  # fmt: skip
         if status != "complete":
-            line += f"  at step {attrs.get('failed_step', -1)}: {attrs.get('reason', '')}"[:100]
+            line = _clip(
+                f"{line}  at step {attrs.get('failed_step', -1)}: {attrs.get('reason', '')}"
+            )
         lines.append(line.rstrip())
     return "\n".join(lines)
 
@@ -100,12 +116,8 @@ def format_sweep(rows, unreadable=()):
         cases += [c for c in row.cases if c not in cases]
     lines = []
     if len(rows) <= JOB_LINES:
-        width = max(len(row.label) for row in rows)
-        lines.append(f"{'job':<{width}}  RMS tracking error per case")
-        for row in rows:
-            values = "  ".join(f"{c} {_num(rms)}" for c, (_, rms) in row.cases.items())
-            lines.append(f"{row.label:<{width}}  {values}"[:100] if row.complete else
-                         f"{row.label:<{width}}  failed: {row.error}"[:100])  # fmt: skip
+        lines.append("RMS tracking error per job and case")
+        lines += _job_table(rows, cases)
     else:
         lines.append(
             f"{len(rows)} jobs; RMS tracking error per case over the jobs that completed it:"
@@ -120,5 +132,31 @@ def format_sweep(rows, unreadable=()):
             stats = (values.mean(), values.min(), values.max()) if values.size else (np.nan,) * 3
             lines.append(f"{case:<11} {len(ran):>5} {failed:>7} "
                          + " ".join(f"{_num(v):>10}" for v in stats))  # fmt: skip
-    lines += [f"unreadable: {text}"[:100] for text in unreadable]
+    lines += [_clip(f"unreadable: {text}") for text in unreadable]
     return "\n".join(lines)
+
+
+def _job_table(rows, cases):
+    """A row per job and a column per case; the cases that do not fit in :data:`WIDTH` columns
+    beside the job's label continue in another block; a failed job's error after its values."""
+    label = max(len("job"), *(len(row.label) for row in rows))
+    widths = {c: max(len(c), 7) for c in cases}
+    blocks, block, used = [], [], label
+    for c in cases:
+        if block and used + 2 + widths[c] > WIDTH:
+            blocks.append(block)
+            block, used = [], label
+        block.append(c)
+        used += 2 + widths[c]
+    blocks.append(block)
+    lines = []
+    for block in blocks:
+        lines.append(f"{'job':<{label}}" + "".join(f"  {c:>{widths[c]}}" for c in block))
+        for row in rows:
+            cells = "".join(
+                f"  {_num(row.cases[c][1]) if c in row.cases else '':>{widths[c]}}" for c in block
+            )
+            lines.append(f"{row.label:<{label}}{cells}".rstrip())
+    failed = [row for row in rows if not row.complete]
+    lines += [_clip(f"{row.label}: failed: {row.error}") for row in failed]
+    return lines
