@@ -3,13 +3,21 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 JOBS ?= 2
+# the extras `make setup` installs: dev (tests, lint, the notebook); EXTRAS=dev,ray adds Ray (CI does)
+EXTRAS ?= dev
+SHELL := bash
 
 .PHONY: setup test lint format bench paper compare check-claims clean
 
-setup:  ## create .venv and install msev with its development extras and Ray, pinned
-	$(PY) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet --quiet -c constraints.txt -e '.[dev,ray]'
+setup:  ## create .venv and install msev with its extras (EXTRAS=dev; dev,ray for Ray), pinned by constraints.txt
+	@echo "setup: 1/3 $(VENV) with $$($(PY) --version)"
+	@$(PY) -m venv $(VENV)
+	@echo "setup: 2/3 pip"
+	@$(BIN)/python -m pip install --quiet --quiet --upgrade pip
+	@echo "setup: 3/3 msev[$(EXTRAS)] and its dependencies, pinned (1-3 min on a new machine)"
+	@set -o pipefail; $(BIN)/python -m pip install --progress-bar off -c constraints.txt -e '.[$(EXTRAS)]' \
+	  | awk '/^(Collecting|Requirement already satisfied)/ { n++; if (n % 25 == 0) { print "setup:     " n " packages resolved"; fflush() } } \
+	         /^Installing collected packages/ { print "setup:     installing " (n ? n : "the") " packages"; fflush() }'
 	@$(BIN)/msev --version
 
 lint:  ## ruff lint and format check
