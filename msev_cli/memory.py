@@ -2,8 +2,8 @@
 
 A run holds every case's per-step datasets in memory until it writes its log: the loop's own
 (``y``, ``u_dev``, ``du``, ``tracking_error``), those its controller declares
-(:class:`~msev_cli.controllers.base.Dataset`, e.g. Θ̂ of 3n columns), the plant's (the aircraft's
-state has 12), and the random streams. :func:`estimate` adds them up in float64; :func:`check`
+(:class:`~msev_cli.controllers.base.Dataset`, e.g. Θ̂ of 3n columns), the plant's and the random
+streams (:func:`sample_floats`, which the plant kind declares). :func:`estimate` adds them up in float64; :func:`check`
 stops a configuration whose estimate exceeds :data:`FRACTION` of the memory available now (as
 Linux reports it, ``MemAvailable``), with one line naming ``samples``. The schema calls it, so a
 run or a sweep job too big for the machine stops before any work.
@@ -15,16 +15,34 @@ import os
 
 from .errors import ConfigError
 
-__all__ = ["FRACTION", "available", "check", "estimate"]
+__all__ = ["DEFAULT_SAMPLE_FLOATS", "FRACTION", "available", "check", "estimate", "sample_floats"]
 
 #: The share of the available memory that one run may plan to use.
 FRACTION = 0.5
 
-#: float64 values per sample that a plant keeps per case (its arrays and the random streams),
-#: and for the whole run (the nominal control, the linearisation), by plant kind.
-PLANT_FLOATS = {"aircraft": (12 + 3 + 4 + 3 + 3, 12 + 3 + 4 + 1), "jsbsim": (12 + 3 + 4 + 3 + 3,
-                12 + 3 + 4 + 1)}  # fmt: skip
-DEFAULT_PLANT_FLOATS = (1 + 3, 0)
+#: float64 values per sample (per case, for the whole run) of a plant kind that declares none:
+#: the output and the random streams.
+DEFAULT_SAMPLE_FLOATS = (1 + 3, 0)
+
+#: Until the plant kinds declare ``SAMPLE_FLOATS``: the values of those that keep more than
+#: :data:`DEFAULT_SAMPLE_FLOATS` (the aircraft's state, inputs, ... per case; its nominal control
+#: and linearisation per run). Only :func:`sample_floats` reads it; it goes once they declare.
+_UNDECLARED = {"aircraft": (12 + 3 + 4 + 3 + 3, 12 + 3 + 4 + 1),
+               "jsbsim": (12 + 3 + 4 + 3 + 3, 12 + 3 + 4 + 1)}  # fmt: skip
+
+
+def sample_floats(kind) -> tuple:
+    """``(per_case, per_run)``: the float64 values per sample that a plant of kind ``kind`` keeps
+    for each case (its arrays and the random streams) and for the whole run (such as a nominal
+    control): ``SAMPLE_FLOATS`` of the kind's module (:func:`msev_cli.plant.kind_module`),
+    :data:`DEFAULT_SAMPLE_FLOATS` for a kind that declares none."""
+    from .plant import kind_module
+
+    declared = getattr(kind_module(kind), "SAMPLE_FLOATS", None)
+    if declared is None:
+        declared = _UNDECLARED.get(kind, DEFAULT_SAMPLE_FLOATS)
+    per_case, per_run = declared
+    return int(per_case), int(per_run)
 
 
 def estimate(config) -> int:
@@ -32,7 +50,7 @@ def estimate(config) -> int:
     from .controllers import case as resolve
 
     K, n = int(config["samples"]), int(config["model"]["order"])
-    per_case, per_run = PLANT_FLOATS.get(config["plant"].get("kind"), DEFAULT_PLANT_FLOATS)
+    per_case, per_run = sample_floats(config["plant"].get("kind"))
     floats = per_run
     for name in config["cases"]:
         law, _ = resolve(name)

@@ -6,15 +6,12 @@ seeds. Every case gets the same budget: the same number of trials on the same se
 stored in SQLite, so a stopped tuning resumes where it stopped. :func:`preset_text` turns the best
 values of several cases into a ``controller`` preset that ``msev run controller=<name>`` takes.
 
-Search spaces (:data:`SPACES`), per law:
-
-- MSEV and LQG: W = diag{w, 0, …, 0} with w log-uniform in [1e-4, 10]; U log-uniform in
-  [0.1, 1e4]; S = s·[1, …, 1] with s = c·√(wU), c uniform in [−1, 1] (the cross weight relative to
-  the other two, so that the range does not depend on the plant's units);
-- GMV: λ log-uniform in [1e-3, 1e3]; MV: nothing but the bound;
-- PID: kp, ki, kd log-uniform in [1e-5, 10];
-- every law: the bound ``du_max`` log-uniform in [5e-3, 0.25] (rad on the aircraft: up to the
-  elevator's own bound).
+Search spaces: each law declares its own, with how its search values map to its configuration
+keys (:class:`~msev_cli.controllers.base.Tuning`, ``Law(tuning=...)``; docs/tuning.md tabulates
+them), and every law's cases search the bound ``du_max`` besides, log-uniform in
+:data:`DU_MAX_SPACE` (rad on the aircraft: up to the elevator's own bound). This module names no
+law and no case: a case has nothing to tune when its law declares no search space or the case
+says so (``Case(tunable=False)``).
 
 The first trial of every study is the untuned default, so the study shows what tuning gains.
 A seed whose case fails (diverges) counts as :func:`penalty` = ``max_error``, the divergence
@@ -29,7 +26,6 @@ configuration (no Hydra composition per trial), which also keeps a trial cheap.
 from __future__ import annotations
 
 import copy
-import math
 import time
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
@@ -39,45 +35,43 @@ import numpy as np
 from .controllers import case as resolve_case
 from .errors import MsevError
 
-__all__ = ["SPACES", "TuneResult", "default_params", "penalty", "preset_text", "tune"]
+__all__ = [
+    "DU_MAX_SPACE",
+    "TuneResult",
+    "default_params",
+    "overrides_of",
+    "penalty",
+    "preset_text",
+    "search_space",
+    "tune",
+]
 
-#: law -> parameter -> (scale, low, high); see the module for how they map to the config.
-SPACES = {
-    "msev": {"w": ("log", 1e-4, 10.0), "U": ("log", 0.1, 1e4), "c": ("linear", -1.0, 1.0),
-             "du_max": ("log", 5e-3, 0.25)},
-    "lqg": {"w": ("log", 1e-4, 10.0), "U": ("log", 0.1, 1e4), "c": ("linear", -1.0, 1.0),
-            "du_max": ("log", 5e-3, 0.25)},
-    "gmv": {"lam": ("log", 1e-3, 1e3), "du_max": ("log", 5e-3, 0.25)},
-    "pid": {"kp": ("log", 1e-5, 10.0), "ki": ("log", 1e-5, 10.0), "kd": ("log", 1e-5, 10.0),
-            "du_max": ("log", 5e-3, 0.25)},
-}  # fmt: skip
-
-#: Cases whose law has no weights (``open_loop`` applies no correction).
-UNTUNABLE = ("open_loop",)
+#: The search range of the bound ``du_max`` that every law shares: (scale, low, high).
+DU_MAX_SPACE = ("log", 5e-3, 0.25)
 
 
 def _space(case_name):
+    """``(law, space)`` of a case: its law's search space without the parameters that the case
+    fixes in its options, then ``du_max``."""
     law, spec = resolve_case(case_name)
-    if case_name in UNTUNABLE or law.name not in SPACES:
+    if law.tuning is None or not spec.tunable:
         raise MsevError(f"case {case_name!r} has nothing to tune")
-    space = dict(SPACES[law.name])
-    if spec.options.get("lam") is not None:  # mv: λ is fixed at 0
-        space.pop("lam")
+    space = {name: rng for name, rng in law.tuning.space.items()
+             if spec.options.get(name) is None}  # fmt: skip
+    space["du_max"] = DU_MAX_SPACE
     return law, space
+
+
+def search_space(case_name):
+    """The search space of a case: parameter -> ``(scale, low, high)``, in the order searched;
+    MsevError for a case with nothing to tune."""
+    return dict(_space(case_name)[1])
 
 
 def overrides_of(case_name, params):
     """The ``controller.case_overrides`` entry of a case for the search values ``params``."""
     law, _ = _space(case_name)
-    out = {"du_max": float(params["du_max"])}
-    if law.name in ("msev", "lqg"):
-        w, U = float(params["w"]), float(params["U"])
-        out.update(W=w, U=U, S=float(params["c"]) * math.sqrt(w * U))
-    elif law.name == "gmv" and "lam" in params:
-        out["gmv"] = {"lam": float(params["lam"])}
-    elif law.name == "pid":
-        out["pid"] = {k: float(params[k]) for k in ("kp", "ki", "kd")}
-    return out
+    return {"du_max": float(params["du_max"]), **law.tuning.overrides(params)}
 
 
 def default_params(case_name, config):
@@ -88,13 +82,7 @@ def default_params(case_name, config):
     ctrl = settings(case_name, config)
     du_max = ctrl["du_max"] if ctrl["du_max"] is not None else space["du_max"][2]
     values = {"du_max": du_max}
-    if law.name in ("msev", "lqg"):
-        w, U, s = ctrl["W"][0], ctrl["U"], ctrl["S"][0]
-        values.update(w=w, U=U, c=s / math.sqrt(w * U) if w * U > 0 else 0.0)
-    elif "lam" in space:
-        values["lam"] = ctrl["gmv"]["lam"]
-    elif law.name == "pid":
-        values.update(ctrl["pid"])
+    values.update((k, v) for k, v in law.tuning.defaults(ctrl).items() if k in space)
     return {k: float(min(max(v, space[k][1]), space[k][2])) for k, v in values.items()}
 
 
@@ -186,7 +174,7 @@ def tune(case_name, config, *, trials=40, seeds=range(5), jobs=2, storage, progr
     Parameters
     ----------
     case_name : str
-        A registered case with weights (not ``open_loop``).
+        A registered case with something to tune (:func:`search_space`).
     config : dict
         A validated configuration: the experiment the weights are tuned for.
     trials : int

@@ -165,6 +165,14 @@ def test_the_memory_estimate_is_the_size_of_the_arrays_held(compose):
     assert 0.8 * held <= estimate(cfg) <= 1.5 * held
 
 
+def test_the_memory_estimate_takes_what_the_plant_kind_keeps_per_sample():
+    from msev_cli.memory import DEFAULT_SAMPLE_FLOATS, sample_floats
+
+    # per case: the aircraft's state, inputs and more; per run: its nominal control and more
+    assert sample_floats("aircraft") == sample_floats("jsbsim") == (25, 20)
+    assert sample_floats("armax") == DEFAULT_SAMPLE_FLOATS == (4, 0)  # y and the random streams
+
+
 def test_ctrl_c_stops_a_long_run_within_a_second(tmp_path):
     import subprocess
     import sys

@@ -70,6 +70,15 @@ def test_the_documented_law_refuses_a_bad_gain_in_one_line(extended):
     assert not (extended / "bad").exists()
 
 
+def test_the_documented_law_is_tuned_in_its_own_search_space(extended):
+    proc = _msev(extended, "tune", "proportional", "plant=armax", "samples=200", "--trials", "2",
+                 "--seeds", "0", "--jobs", "1", "--storage", "tune/study.db")  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    (line,) = proc.stdout.strip().splitlines()
+    assert line.lstrip().startswith("proportional: 2 trials")
+    assert "{'du_max': " in line and "'proportional': {'kp': " in line  # the law's overrides
+
+
 def test_the_unextended_msev_has_neither_example():
     from msev_cli import controllers, plant
 

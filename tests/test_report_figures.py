@@ -241,6 +241,18 @@ def test_the_correction_label_follows_the_logs_plant_kind(tmp_path):
     assert only_axes(F.fig11(before)).get_ylabel() == r"correction $\Delta u$ [-]"
 
 
+def test_the_correction_label_takes_the_input_symbol_the_log_records(tmp_path):
+    import h5py
+
+    for path, kind in ((armax_log(tmp_path / "a", K=20), "armax"),
+                       (aircraft_log(tmp_path / "b", K=20), "aircraft")):  # fmt: skip
+        with h5py.File(path, "a") as f:
+            f.attrs["input_symbol"] = r"$\delta_T$"
+        log = read_log(path)
+        assert log.plant_kind == kind and log.attrs["input_symbol"] == r"$\delta_T$"
+        assert only_axes(F.fig11(log)).get_ylabel().startswith(r"correction $\delta_T$ [")
+
+
 def test_any_plant_kind_with_a_nominal_trajectory_gets_the_aircraft_figures(tmp_path, h5):
     jsbsim = read_log(aircraft_log(tmp_path / "j", K=20, plant_kind="jsbsim", config_kind="jsbsim"))
     armax = read_log(armax_log(tmp_path / "a", order=4, K=20))  # ties jsbsim but for /nominal

@@ -6,6 +6,7 @@ import optuna
 import pytest
 
 from msev_cli import tune
+from msev_cli.errors import MsevError
 from msev_cli.log import read_log
 
 SMALL = ["plant=armax", "model.order=2", "samples=300", "controller.du_max=null",
@@ -16,7 +17,7 @@ def test_search_values_map_to_the_case_settings(compose):
     cfg = compose(*SMALL)
     values = tune.default_params("fixed", cfg)
     assert values["w"] == 1.0 and values["U"] == 0.5 and values["c"] == 0.0
-    assert values["du_max"] == tune.SPACES["msev"]["du_max"][2]  # no bound: the widest
+    assert values["du_max"] == tune.DU_MAX_SPACE[2]  # no bound: the widest
     assert tune.overrides_of("lqg", {"w": 0.04, "U": 25.0, "c": 0.5, "du_max": 0.1}) == {
         "du_max": 0.1,
         "W": 0.04,
@@ -26,6 +27,52 @@ def test_search_values_map_to_the_case_settings(compose):
     assert "lam" not in tune.default_params("mv", cfg)  # MV has lambda = 0, nothing but the bound
     with pytest.raises(Exception, match="nothing to tune"):
         tune.default_params("open_loop", cfg)
+
+
+COST = [("w", ("log", 1e-4, 10.0)), ("U", ("log", 0.1, 1e4)), ("c", ("linear", -1.0, 1.0))]
+BOUND = [("du_max", ("log", 5e-3, 0.25))]
+
+
+def test_each_case_searches_its_laws_space_then_the_bound():
+    from msev_cli.controllers import case_names
+
+    spaces = {"adaptive": COST + BOUND, "fixed": COST + BOUND, "lqg": COST + BOUND,
+              "lqg_fixed": COST + BOUND, "gmv": [("lam", ("log", 1e-3, 1e3)), *BOUND],
+              "gmv_fixed": [("lam", ("log", 1e-3, 1e3)), *BOUND], "mv": BOUND,
+              "pid": [(k, ("log", 1e-5, 10.0)) for k in ("kp", "ki", "kd")] + BOUND}  # fmt: skip
+    for name in case_names():
+        if name in spaces:
+            assert list(tune.search_space(name).items()) == spaces[name], name
+        else:
+            with pytest.raises(MsevError, match="nothing to tune"):
+                tune.search_space(name)
+    assert set(case_names()) - set(spaces) == {"open_loop"}
+
+
+def test_a_new_law_brings_its_search_space(monkeypatch):
+    from msev_cli.controllers import Case, Law, Tuning
+
+    tuning = Tuning(space={"g": ("log", 1.0, 2.0), "h": ("linear", 0.0, 1.0)},
+                    overrides=lambda p: {"new": {"g": float(p["g"]), "h": float(p.get("h", 0))}},
+                    defaults=lambda settings: dict(settings["new"]))  # fmt: skip
+    law = Law("new", ("new",), None, (), None, None, tuning=tuning)
+    cases = {"new": Case("new", False), "new_h": Case("new_h", False, {"h": 0.3}),
+             "inert": Case("inert", False, tunable=False)}  # fmt: skip
+    monkeypatch.setattr(tune, "resolve_case", lambda name: (law, cases[name]))
+    bound = ("du_max", tune.DU_MAX_SPACE)
+    assert list(tune.search_space("new").items()) == [*tuning.space.items(), bound]
+    assert list(tune.search_space("new_h").items()) == [("g", ("log", 1.0, 2.0)), bound]
+    assert tune.overrides_of("new", {"g": 1.5, "h": 0.25, "du_max": 0.1}) == {
+        "du_max": 0.1, "new": {"g": 1.5, "h": 0.25}}  # fmt: skip
+    config = {"controller": {"du_max": 0.01, "new": {"g": 5.0, "h": 0.5}}}
+    assert tune.default_params("new", config) == {"du_max": 0.01, "g": 2.0, "h": 0.5}  # clipped
+    assert tune.default_params("new_h", config) == {"du_max": 0.01, "g": 2.0}  # h is the case's
+    with pytest.raises(MsevError, match="'inert' has nothing to tune"):
+        tune.default_params("inert", config)
+    no_tuning = Law("bare", ("bare",), None, (), None, None)
+    monkeypatch.setattr(tune, "resolve_case", lambda name: (no_tuning, Case(name, False)))
+    with pytest.raises(MsevError, match="'bare' has nothing to tune"):
+        tune.search_space("bare")
 
 
 def test_a_diverging_seed_costs_the_finite_penalty(compose):

@@ -15,9 +15,10 @@ counts of its safeguards.
 
 A control law declares itself once, in its module: its :class:`Controller` subclass lists the
 datasets it logs per case (``datasets``, with shapes and units), and a :class:`Law` record names
-its configuration keys, how they are validated, and the cases it provides, each saying whether
-it adapts a model. :mod:`msev_cli.controllers.registry` collects
-them; ``docs/extending.md`` shows a new law as the whole diff a contributor writes.
+its configuration keys, how they are validated, the cases it provides, each saying whether it
+adapts a model, and (:class:`Tuning`) how ``msev tune`` searches its weights.
+:mod:`msev_cli.controllers.registry` collects them; ``docs/extending.md`` shows a new law as the
+whole diff a contributor writes.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
-__all__ = ["Case", "Controller", "Dataset", "Law"]
+__all__ = ["Case", "Controller", "Dataset", "Law", "Tuning"]
 
 
 @dataclass(frozen=True)
@@ -73,12 +74,44 @@ class Case:
         Keyword arguments for the law's ``build``.
     description : str
         One line for ``--help`` and the docs.
+    tunable : bool
+        False: ``msev tune`` has nothing to search for the case, even if its law has a
+        :class:`Tuning` (``open_loop`` applies no correction).
     """
 
     name: str
     adapts: bool
     options: Mapping = field(default_factory=dict)
     description: str = ""
+    tunable: bool = True
+
+
+@dataclass(frozen=True)
+class Tuning:
+    """How ``msev tune`` searches the weights of a law's cases (:mod:`msev_cli.tune`).
+
+    Attributes
+    ----------
+    space : Mapping
+        Search parameter -> ``(scale, low, high)``, the scale ``"log"`` (log-uniform) or
+        ``"linear"`` (uniform): the law's own parameters, searched in this order. The bound
+        ``du_max``, which every law shares, is searched after them
+        (:data:`msev_cli.tune.DU_MAX_SPACE`). A parameter that a case fixes in its ``options``
+        (``lam`` of a case with λ = 0) is not searched for that case.
+    overrides : callable
+        ``overrides(params) -> dict``: the values of the law's keys, the case's
+        ``controller.case_overrides`` entry besides ``du_max``, for the search values ``params``
+        (a mapping that holds those of the case's space, ``du_max`` among them).
+    defaults : callable
+        ``defaults(settings) -> dict``: the search values of the law's parameters that give a
+        case's current settings (``settings``: the ``controller`` section as the case sees it);
+        the study's first trial, after ``msev tune`` keeps those of the case's space and clips
+        them into it.
+    """
+
+    space: Mapping
+    overrides: Callable
+    defaults: Callable
 
 
 @dataclass(frozen=True)
@@ -101,6 +134,8 @@ class Law:
     controller : type
         The :class:`Controller` subclass that ``build`` returns; its ``datasets`` are what each
         case of the law logs.
+    tuning : Tuning or None
+        How ``msev tune`` searches the weights of its cases; None: the law has nothing to tune.
     """
 
     name: str
@@ -109,6 +144,7 @@ class Law:
     cases: tuple
     build: Callable
     controller: type
+    tuning: Tuning | None = None
 
 
 class Controller(ABC):

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..validators import as_float, as_mapping
-from .base import Case, Law
+from .base import Case, Law, Tuning
 from .self_tuning import SelfTuningController, estimator_options, validate_estimation
 
 __all__ = ["GMVController", "LAW", "gmv_gain"]
@@ -83,6 +83,18 @@ def _build(case, config, theta_prior):
     )
 
 
+def _tuning_overrides(params):
+    return {"gmv": {"lam": float(params["lam"])}} if "lam" in params else {}
+
+
+#: ``msev tune``: λ log-uniform in [1e-3, 1e3]; ``mv`` fixes λ = 0, so it searches only the bound.
+TUNING = Tuning(
+    space={"lam": ("log", 1e-3, 1e3)},
+    overrides=_tuning_overrides,
+    defaults=lambda settings: {"lam": settings["gmv"]["lam"]},
+)
+
+
 LAW = Law(
     name="gmv",
     keys=("gmv", "project_d", "state_estimate"),
@@ -94,4 +106,5 @@ LAW = Law(
     ),
     build=_build,
     controller=GMVController,
+    tuning=TUNING,
 )

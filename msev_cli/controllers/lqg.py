@@ -27,6 +27,7 @@ import numpy as np
 
 from .base import Case, Law
 from .self_tuning import (
+    COST_TUNING,
     SelfTuningController,
     estimator_options,
     stage_cost,
@@ -146,4 +147,5 @@ LAW = Law(
     ),
     build=_build,
     controller=LQGController,
+    tuning=COST_TUNING,
 )

@@ -13,6 +13,7 @@ import numpy as np
 from ..validators import as_float
 from .base import Case, Law
 from .self_tuning import (
+    COST_TUNING,
     SelfTuningController,
     estimator_options,
     validate_cost,
@@ -158,8 +159,9 @@ LAW = Law(
         Case("fixed", False, {"adapt": False, "feedback": True},
              "MSEV on the prior model, held constant"),
         Case("open_loop", True, {"adapt": True, "feedback": False},
-             "nominal control only; the estimator still runs"),
+             "nominal control only; the estimator still runs", tunable=False),
     ),
     build=_build,
     controller=MSEVController,
+    tuning=COST_TUNING,
 )  # fmt: skip

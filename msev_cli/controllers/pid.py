@@ -17,7 +17,7 @@ integral cannot wind up while the bound holds (Åström & Hägglund, *Advanced P
 from __future__ import annotations
 
 from ..validators import as_float, as_mapping
-from .base import Case, Controller, Law
+from .base import Case, Controller, Law, Tuning
 
 __all__ = ["LAW", "PIDController"]
 
@@ -67,15 +67,27 @@ class PIDController(Controller):
         return {"integrator_clamps": self._clamps}
 
 
+#: The gains of ``controller.pid``.
+GAINS = ("kp", "ki", "kd")
+
+
 def _validate(section, order):
     pid = as_mapping("controller.pid", section.get("pid"))
-    gains = {k: as_float(f"controller.pid.{k}", pid.get(k), low=0.0) for k in ("kp", "ki", "kd")}
+    gains = {k: as_float(f"controller.pid.{k}", pid.get(k), low=0.0) for k in GAINS}
     return {"pid": gains}
 
 
 def _build(case, config, theta_prior):
     ctrl = config["controller"]
     return PIDController(case.name, **ctrl["pid"], T=config["T"], du_max=ctrl["du_max"])
+
+
+#: ``msev tune``: kp, ki and kd log-uniform in [1e-5, 10] each.
+TUNING = Tuning(
+    space={k: ("log", 1e-5, 10.0) for k in GAINS},
+    overrides=lambda params: {"pid": {k: float(params[k]) for k in GAINS}},
+    defaults=lambda settings: dict(settings["pid"]),
+)
 
 
 LAW = Law(
@@ -85,4 +97,5 @@ LAW = Law(
     cases=(Case("pid", False, {}, "PID on the output error, fixed gains, anti-windup"),),
     build=_build,
     controller=PIDController,
+    tuning=TUNING,
 )

@@ -19,13 +19,16 @@ builds them once.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..errors import ConfigError
 from ..validators import as_bool, as_choice, as_float, as_float_list, is_number
-from .base import Controller, Dataset
+from .base import Controller, Dataset, Tuning
 
 __all__ = [
+    "COST_TUNING",
     "DATASETS",
     "STATE_ESTIMATES",
     "SelfTuningController",
@@ -83,6 +86,27 @@ def validate_cost(section, order):
         "S": _weight("controller.S", section.get("S"), order, "ones"),
         "U": as_float("controller.U", section.get("U"), low=0.0, low_open=True),
     }
+
+
+def _cost_overrides(params):
+    w, U = float(params["w"]), float(params["U"])
+    return {"W": w, "U": U, "S": float(params["c"]) * math.sqrt(w * U)}
+
+
+def _cost_defaults(settings):
+    w, U, s = settings["W"][0], settings["U"], settings["S"][0]
+    return {"w": w, "U": U, "c": s / math.sqrt(w * U) if w * U > 0 else 0.0}
+
+
+#: How ``msev tune`` searches the weights of the stage cost (2b), for the laws that take them
+#: (MSEV, LQG): W = diag{w, 0, …, 0} with w log-uniform in [1e-4, 10]; U log-uniform in
+#: [0.1, 1e4]; S = s·[1, …, 1] with s = c·√(wU), c uniform in [−1, 1] (the cross weight relative
+#: to the other two, so that its range does not depend on the plant's units).
+COST_TUNING = Tuning(
+    space={"w": ("log", 1e-4, 10.0), "U": ("log", 0.1, 1e4), "c": ("linear", -1.0, 1.0)},
+    overrides=_cost_overrides,
+    defaults=_cost_defaults,
+)
 
 
 def validate_estimation(section):

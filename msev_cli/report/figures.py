@@ -26,7 +26,14 @@ from .figure_style import (
     new_figure,
     styled,
 )
-from .log_values import clip_summary, config_get, disturbance_kind, model_order, nominal_horizon
+from .log_values import (
+    clip_summary,
+    config_get,
+    disturbance_kind,
+    input_symbol,
+    model_order,
+    nominal_horizon,
+)
 
 __all__ = [
     "DENSE_CLIPPING",
@@ -63,15 +70,6 @@ def _need(log, *paths):
     if missing:
         raise MissingData(f"{log.path}: no /{', /'.join(missing)}")
     return [np.asarray(log[p], dtype=float) for p in paths]
-
-
-#: The symbol of the input correction by plant kind (the log's ``plant_kind``): the elevator of the
-#: aircraft kinds; Δu, the paper's generic input, for the linear test plant and any other kind.
-_INPUT_SYMBOL = {"aircraft": r"$\delta_E$", "jsbsim": r"$\delta_E$"}
-
-
-def _input_symbol(log) -> str:
-    return _INPUT_SYMBOL.get(log.plant_kind, r"$\Delta u$")
 
 
 def _unit_text(log, path, default):
@@ -216,7 +214,7 @@ def _correction(log, number, case):
         at = f" at ±{bound:.4g} {unit} (dashed)" if bound is not None else ""
         add_note(fig, f"Δu clipped{at} on {clips} of {steps} steps ({100 * fraction:.3g} %).")
     ax.set_xlabel("sample")
-    ax.set_ylabel(f"correction {_input_symbol(log)} [{unit}]")
+    ax.set_ylabel(f"correction {input_symbol(log)} [{unit}]")
     if len(ax.get_legend_handles_labels()[0]) > 1:
         legend_above(ax, markerscale=3)
     return fig

@@ -23,6 +23,7 @@ __all__ = [
     "disturbance_kind",
     "du_bound",
     "has_nominal",
+    "input_symbol",
     "model_order",
     "nominal_horizon",
 ]
@@ -61,6 +62,21 @@ def case_units(logs) -> dict:
                 if value is not None:
                     units.setdefault(key, str(value))
     return units
+
+
+#: The input's symbol for a log written before msev recorded ``input_symbol``, by its plant kind:
+#: the elevator of the aircraft kinds; Δu, the paper's generic input, for any other kind.
+_OLD_INPUT_SYMBOLS = {"aircraft": r"$\delta_E$", "jsbsim": r"$\delta_E$"}
+
+
+def input_symbol(log) -> str:
+    """The symbol of the plant's input (matplotlib mathtext, such as ``$\\delta_E$``): the log's
+    root attribute ``input_symbol``; for a log written before msev recorded it, that of its plant
+    kind (:attr:`~msev_cli.log.RunLog.plant_kind`) in :data:`_OLD_INPUT_SYMBOLS`."""
+    symbol = log.attrs.get("input_symbol")
+    if symbol is not None:
+        return str(symbol)
+    return _OLD_INPUT_SYMBOLS.get(log.plant_kind, r"$\Delta u$")
 
 
 def config_get(config, key, default=None):
