@@ -15,33 +15,20 @@ import os
 
 from .errors import ConfigError
 
-__all__ = ["DEFAULT_SAMPLE_FLOATS", "FRACTION", "available", "check", "estimate", "sample_floats"]
+__all__ = ["FRACTION", "available", "check", "estimate", "sample_floats"]
 
 #: The share of the available memory that one run may plan to use.
 FRACTION = 0.5
-
-#: float64 values per sample (per case, for the whole run) of a plant kind that declares none:
-#: the output and the random streams.
-DEFAULT_SAMPLE_FLOATS = (1 + 3, 0)
-
-#: Until the plant kinds declare ``SAMPLE_FLOATS``: the values of those that keep more than
-#: :data:`DEFAULT_SAMPLE_FLOATS` (the aircraft's state, inputs, ... per case; its nominal control
-#: and linearisation per run). Only :func:`sample_floats` reads it; it goes once they declare.
-_UNDECLARED = {"aircraft": (12 + 3 + 4 + 3 + 3, 12 + 3 + 4 + 1),
-               "jsbsim": (12 + 3 + 4 + 3 + 3, 12 + 3 + 4 + 1)}  # fmt: skip
 
 
 def sample_floats(kind) -> tuple:
     """``(per_case, per_run)``: the float64 values per sample that a plant of kind ``kind`` keeps
     for each case (its arrays and the random streams) and for the whole run (such as a nominal
-    control): ``SAMPLE_FLOATS`` of the kind's module (:func:`msev_cli.plant.kind_module`),
-    :data:`DEFAULT_SAMPLE_FLOATS` for a kind that declares none."""
+    control), as the kind declares them (``SAMPLE_FLOATS`` of its module,
+    :func:`msev_cli.plant.kind_module`; part of the protocol of :mod:`msev_cli.plant.loop`)."""
     from .plant import kind_module
 
-    declared = getattr(kind_module(kind), "SAMPLE_FLOATS", None)
-    if declared is None:
-        declared = _UNDECLARED.get(kind, DEFAULT_SAMPLE_FLOATS)
-    per_case, per_run = declared
+    per_case, per_run = kind_module(kind).SAMPLE_FLOATS
     return int(per_case), int(per_run)
 
 

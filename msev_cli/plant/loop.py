@@ -1,7 +1,7 @@
 """The loop-plant protocol: what the closed loop of Fig. 1 needs from a plant.
 
 A plant kind (``plant.kind`` in the configuration) is a module of this package, listed in
-:data:`msev_cli.plant.KINDS`, with four module-level names:
+:data:`msev_cli.plant.KINDS`, with five module-level names:
 
 ``SECTIONS``
     The top-level configuration sections that the kind reads besides ``plant`` and ``truth``
