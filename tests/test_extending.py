@@ -19,9 +19,16 @@ ROOT = Path(__file__).resolve().parents[1]
 def extended(tmp_path_factory):
     """A copy of msev with the diffs of docs/extending.md applied: its directory."""
     top = tmp_path_factory.mktemp("extended")
-    ignore = shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc")
+    caches = shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc")
+
+    def ignore(directory, names):
+        # a checkout's own msev_cli/conf (a symlink to conf/ in a worktree) is not copied: the
+        # copy's points at the copy's conf/
+        own_conf = Path(directory) == ROOT / "msev_cli" and "conf" in names
+        return {*caches(directory, names), *(["conf"] if own_conf else [])}
+
     shutil.copytree(ROOT / "msev_cli", top / "msev_cli", ignore=ignore)
-    shutil.copytree(ROOT / "conf", top / "conf", ignore=ignore)
+    shutil.copytree(ROOT / "conf", top / "conf", ignore=caches)
     (top / "msev_cli" / "conf").symlink_to(top / "conf", target_is_directory=True)
     text = (ROOT / "docs" / "extending.md").read_text(encoding="utf-8")
     diffs = re.findall(r"```diff\n(.*?)```", text, flags=re.S)
