@@ -15,9 +15,11 @@ setup:  ## create .venv and install msev with its extras (EXTRAS=dev; dev,ray fo
 	@echo "setup: 2/3 pip"
 	@$(BIN)/python -m pip install --quiet --quiet --upgrade pip
 	@echo "setup: 3/3 msev[$(EXTRAS)] and its dependencies, pinned (1-3 min on a new machine)"
-	@set -o pipefail; $(BIN)/python -m pip install --progress-bar off -c constraints.txt -e '.[$(EXTRAS)]' \
+	@set -o pipefail; $(BIN)/python -m pip install --progress-bar off -c constraints.txt -e '.[$(EXTRAS)]' 2>&1 \
+	  | tee $(VENV)/pip.log \
 	  | awk '/^(Collecting|Requirement already satisfied)/ { n++; if (n % 25 == 0) { print "setup:     " n " packages resolved"; fflush() } } \
-	         /^Installing collected packages/ { print "setup:     installing " (n ? n : "the") " packages"; fflush() }'
+	         /^Installing collected packages/ { print "setup:     installing " (n ? n : "the") " packages"; fflush() }' \
+	  || { echo "setup: pip failed; its last lines (all of them in $(VENV)/pip.log):"; tail -n 25 $(VENV)/pip.log; exit 1; }
 	@$(BIN)/msev --version
 
 lint:  ## ruff lint and format check
