@@ -117,6 +117,19 @@ def test_every_config_directory_is_a_package_of_the_wheel(repo_root):
     assert project["project"]["license"] == "MIT"  # an SPDX string, not a deprecated table
 
 
+def test_every_code_package_is_a_package_of_the_wheel(repo_root):
+    # a subpackage of msev_cli missing from pyproject's packages would be left out of a wheel
+    import tomllib
+
+    project = tomllib.loads((repo_root / "pyproject.toml").read_text(encoding="utf-8"))
+    packages = set(project["tool"]["setuptools"]["packages"])
+    code = repo_root / "msev_cli"
+    found = {
+        ".".join(["msev_cli", *p.parent.relative_to(code).parts]) for p in code.rglob("__init__.py")
+    }
+    assert found - packages == set()
+
+
 def test_a_config_error_survives_pickling_whole():
     # a worker process (a parallel msev tune's trial) sends it back to its parent
     import pickle

@@ -219,7 +219,9 @@ def cost_search(cfg, deflection):
 
 
 def progress_bar(total, enabled, desc):
-    from tqdm.auto import tqdm
+    """A tqdm bar of ``total`` samples on stderr, shown only when ``enabled`` and stderr is a
+    terminal: the console bar, never tqdm's notebook widget (which warns without ipywidgets)."""
+    from tqdm import tqdm
 
     stream = sys.stderr
     on = bool(enabled) and hasattr(stream, "isatty") and stream.isatty()
