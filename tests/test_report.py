@@ -259,6 +259,29 @@ def test_a_jsbsim_log_with_a_nominal_trajectory_gets_figure_3(tmp_path):
 # paths, formats and errors
 
 
+def test_the_face_is_light_and_each_name_comes_from_its_module():
+    # importing the package (or its writer) must not load the plotting and table libraries, so
+    # that a bad PATH is reported at once
+    import sys
+
+    code = (
+        "import sys, msev_cli.report as r\n"
+        "heavy = ('pandas', 'matplotlib', 'scipy')\n"
+        "def loaded(): return sorted({m.split('.')[0] for m in sys.modules} & set(heavy))\n"
+        "print(loaded(), r.__all__ == dir(r))\n"
+        "import msev_cli.report.build\n"
+        "print(loaded())\n"
+        "print({n: getattr(r, n).__module__ for n in ('report', 'load_runs', 'Run')})\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.splitlines() == [
+        "[] True",
+        "[]",
+        "{'report': 'msev_cli.report.build', 'load_runs': 'msev_cli.report.build', "
+        "'Run': 'msev_cli.report.tables'}",
+    ]
+
+
 def test_default_output_is_path_report_and_beside_a_log_file(tmp_path):
     log = armax_log(tmp_path / "run", K=30, cases=("adaptive",))
     assert default_out(tmp_path / "run") == tmp_path / "run" / "report"

@@ -301,3 +301,42 @@ def test_sweep_composes_each_job_once_after_the_up_front_check(tmp_path, monkeyp
     assert len(logs_below(tmp_path / "sw")) == 3
     seeds = sorted(o for c in calls for o in c if o.startswith("seed="))
     assert seeds == ["seed=1", "seed=2", "seed=3"]
+
+
+#: The hydra-core release whose BasicSweeper msev_cli.cli.run._skip_sweeper_recomposition was
+#: read against. On a new pin in constraints.txt, read BasicSweeper.sweep again, then update.
+SWEEPER_PATCH_CHECKED_ON = "1.3.8"
+
+
+def test_the_sweeper_patch_still_fits_hydras_internals(repo_root, monkeypatch):
+    # No public Hydra hook turns the basic sweeper's second composition off, so msev patches the
+    # private class (see _skip_sweeper_recomposition); this fails when what the patch relies on
+    # changes, instead of the patch silently doing nothing or breaking `msev run -m`.
+    import importlib.metadata
+    import inspect
+
+    from hydra._internal.core_plugins import basic_sweeper
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.plugins.sweeper import Sweeper
+
+    from msev_cli.cli.run import _skip_sweeper_recomposition
+
+    lines = (repo_root / "constraints.txt").read_text(encoding="utf-8").splitlines()
+    pins = dict(line.split("==", 1) for line in lines if "==" in line and line[0] != "#")
+    installed = importlib.metadata.version("hydra-core")
+    assert installed == pins["hydra-core"] == SWEEPER_PATCH_CHECKED_ON
+    # the method is the public Sweeper interface's, inherited and called once a batch by sweep
+    params = list(inspect.signature(Sweeper.validate_batch_is_legal).parameters)
+    assert params == ["self", "batch"]
+    assert "load_sweep_config" in inspect.getsource(Sweeper.validate_batch_is_legal)
+    assert "def validate_batch_is_legal" not in inspect.getsource(basic_sweeper)
+    sweep = inspect.getsource(BasicSweeper.sweep)
+    assert sweep.count("validate_batch_is_legal") == 1
+    assert "self.validate_batch_is_legal(batch)" in sweep
+    # the patch shadows it on BasicSweeper only, with a no-op
+    original = Sweeper.validate_batch_is_legal
+    monkeypatch.setattr(BasicSweeper, "validate_batch_is_legal", original)
+    _skip_sweeper_recomposition()
+    assert BasicSweeper.validate_batch_is_legal is not original
+    assert BasicSweeper.validate_batch_is_legal(object(), [["seed=1"]]) is None
+    assert Sweeper.validate_batch_is_legal is original

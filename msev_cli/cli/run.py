@@ -168,9 +168,20 @@ def _skip_sweeper_recomposition():
     the first job starts (a sequential sweep of 100 short jobs: 47.4 s with it, 30.6 s without).
     Launchers still compose each job themselves. Called only after :func:`prevalidate` has
     passed, in this process only; other sweepers are not touched.
+
+    Why a patch of Hydra's private class: no public hook of hydra-core 1.3 turns this pass off.
+    ``BasicSweeper.sweep`` calls ``self.validate_batch_is_legal(batch)`` unconditionally; its
+    config (``hydra.sweeper``) has only ``max_batch_size`` and ``params``; the callbacks
+    (``on_multirun_start``, ...) see the config, not the sweeper, and run before it exists; a
+    sweeper of our own (``hydra/sweeper=...``) would have to live in a ``hydra_plugins``
+    package of the wheel and still subclass (or copy) the same private ``BasicSweeper``.
+    ``tests/test_sweeps.py`` fails when what this relies on changes: the hydra-core version of
+    ``constraints.txt`` it was checked against, the method and its signature, its one call in
+    ``sweep``, and that each job is then composed once.
     """
     from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 
+    # the public Sweeper interface's method (hydra.plugins.sweeper), shadowed on BasicSweeper only
     BasicSweeper.validate_batch_is_legal = lambda self, batch: None
 
 

@@ -27,7 +27,7 @@ from .tables import format_value
 
 __all__ = ["FigureEntry", "TableEntry", "write_index", "INDEX_NAME"]
 
-INDEX_NAME = "index.html"  # also msev_cli.report.INDEX_NAME
+INDEX_NAME = "index.html"  # also msev_cli.report.build.INDEX_NAME
 IMAGE_FORMATS = ("png", "svg")  # formats a browser shows in <img>, in order of preference
 
 

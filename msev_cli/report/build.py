@@ -1,0 +1,324 @@
+"""Writing a report: the logs found under a path and read as runs (:func:`load_runs`), and every
+file of the report written from them, with the summary printed (:func:`report`). The face
+:mod:`msev_cli.report` re-exports the public names.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+import textwrap
+from pathlib import Path
+
+from ..errors import LogError, MsevError
+from ..log import find_logs, read_log
+from ..metrics import BURN_IN
+from .log_values import case_units
+
+# pandas, matplotlib and scipy are imported when a report is written, not on import, so that a bad
+# PATH is reported at once.
+
+__all__ = ["FORMATS", "default_out", "load_runs", "report"]
+
+FORMATS = ("png", "pdf", "svg")
+"""Figure formats ``report`` can write."""
+
+TABLES_DIR = "tables"
+INDEX_NAME = "index.html"
+
+
+_SAVE_METADATA = {"png": {}, "pdf": {"CreationDate": None}, "svg": {"Date": None}}
+
+
+def check_formats(formats) -> tuple[str, ...]:
+    """``"png,pdf"`` or ``["png", "pdf"]`` → ``("png", "pdf")``; MsevError for an unknown one."""
+    if isinstance(formats, str):
+        formats = formats.split(",")
+    out = []
+    for item in formats:
+        fmt = str(item).strip().lower().lstrip(".")
+        if fmt not in FORMATS:
+            raise MsevError(f"--format {item!r}: must be one or more of {', '.join(FORMATS)}")
+        if fmt not in out:
+            out.append(fmt)
+    if not out:
+        raise MsevError(f"--format: give at least one of {', '.join(FORMATS)}")
+    return tuple(out)
+
+
+def default_out(path) -> Path:
+    """``PATH/report`` for a directory; ``<the log's directory>/report`` for a log file."""
+    path = Path(path)
+    return (path.parent if path.is_file() else path) / "report"
+
+
+def _label(log_path, root) -> str:
+    base = root if root.is_dir() else log_path.parent
+    rel = log_path.parent.relative_to(base) if log_path.is_relative_to(base) else log_path.parent
+    text = rel.as_posix()
+    return log_path.parent.resolve().name if text in ("", ".") else text
+
+
+def load_runs(path) -> list:
+    """Every log under ``path`` (see :func:`msev_cli.log.find_logs`), read, as a list of
+    :class:`~msev_cli.report.tables.Run`.
+
+    A log that cannot be read is kept as a :class:`Run` with ``log=None`` and its error, unless it
+    is the only one: then, as for a missing path, :class:`~msev_cli.errors.LogError` is raised.
+    It is also raised when ``path`` holds no log at all or none that can be read.
+    """
+    root = Path(path)
+    paths = find_logs(root)
+    if not paths:
+        raise LogError(f"{root}: no log.h5 found")
+    read = []
+    for p in paths:
+        try:
+            read.append((p, read_log(p), None))
+        except LogError as exc:
+            if len(paths) == 1:
+                raise
+            read.append((p, None, str(exc)))
+    if all(log is None for _, log, _ in read):
+        raise LogError(f"{root}: none of its {len(read)} log.h5 files is a readable msev log")
+
+    from .tables import Run
+
+    runs = []
+    for p, log, error in read:
+        if log is not None and not log.complete:
+            error = str(log.attrs.get("error") or "failed (no error recorded)")
+        runs.append(Run(_label(p, root), p, log, error))
+    return runs
+
+
+def _clean(out_dir):
+    """Remove the files an earlier report wrote into ``out_dir`` (and nothing else)."""
+    patterns = [f"{p}.{ext}" for p in ("fig[0-9][0-9]_*", "sweep_*", "comparison_*")
+                for ext in FORMATS]  # fmt: skip
+    patterns.append(INDEX_NAME)
+    victims = [f for pattern in patterns for f in out_dir.glob(pattern)]
+    tables = out_dir / TABLES_DIR
+    if tables.is_dir():
+        victims += [f for ext in ("csv", "md", "tex") for f in tables.glob(f"*.{ext}")]
+    for f in victims:
+        if f.is_file():
+            f.unlink()
+
+
+def _save(fig, out_dir, name, formats) -> dict:
+    """Save ``fig`` as ``out_dir/name.<fmt>`` for each format; return format -> file name."""
+    from .figure_style import DPI
+
+    files = {}
+    for i, fmt in enumerate(formats):
+        path = out_dir / f"{name}.{fmt}"
+        kwargs = {"dpi": DPI} if fmt == "png" else {}
+        fig.savefig(path, format=fmt, metadata=_SAVE_METADATA[fmt], **kwargs)
+        files[fmt] = path.name
+        if i == 0:
+            fig.set_layout_engine("none")  # keep the layout of the first save for the others
+    fig.clear()
+    return files
+
+
+class _Tables:
+    def __init__(self, out_dir):
+        self.out_dir, self.entries = out_dir, []
+
+    def add(self, name, title, frame, index=True, display=None, notes=()):
+        from .page import TableEntry
+        from .tables import write_table
+
+        paths = write_table(
+            frame, self.out_dir / TABLES_DIR / name, index=index, caption=title, display=display
+        )
+        files = [p.relative_to(self.out_dir).as_posix() for p in paths]
+        shown = frame if display is None else display
+        self.entries.append(TableEntry(name, title, files, shown, index, list(notes)))
+
+
+def report(path, out=None, formats=("png",), stream=None, titles=False) -> int:
+    """Write the report of the logs under ``path``; return the exit code (0).
+
+    Parameters
+    ----------
+    path : path-like
+        A ``log.h5``, a run directory, or a directory searched recursively (a sweep).
+    out : path-like, optional
+        Output directory; default :func:`default_out` (``PATH/report``).
+    formats : sequence of str or str
+        Figure formats among ``png``, ``pdf``, ``svg`` (``"png,pdf"`` is accepted).
+    stream : file, optional
+        Where the summary is printed (default ``sys.stdout``).
+    titles : bool
+        Draw each figure's caption into it as its title. Off by default: a paper sets the
+        captions itself (below the figure, from ``tables/figures.csv``), and ``index.html`` shows
+        them under each figure.
+
+    Returns
+    -------
+    int
+        0 when the report was written, also when some runs failed or some logs in a folder could
+        not be read (they are listed in the report and in the summary).
+
+    Raises
+    ------
+    msev_cli.errors.LogError
+        ``path`` is missing, holds no readable log, or is a single log that cannot be read.
+    msev_cli.errors.MsevError
+        An unknown format, or an output directory that cannot be written.
+
+    Notes
+    -----
+    Writes ``figNN_<slug>.<fmt>`` for each paper figure some log provides (a line saying which run
+    would provide each other one), ``sweep_*.<fmt>`` for a sweep, ``tables/*.csv|md|tex`` and
+    ``index.html`` into the output directory; files of an earlier report there are replaced. The
+    summary printed is one compact table per run, at most 100 characters wide
+    (:func:`~msev_cli.report.tables.compact_table`); the full tables are the files.
+    """
+    stream = stream or sys.stdout
+    formats = check_formats(formats)
+    root = Path(path)
+    runs = load_runs(root)
+
+    import pandas as pd
+
+    from .comparison import comparable, comparison_table, distribution_figure, traces_figure
+    from .figures import FIGSIZE, FIGURES, ROW_GROUPS, add_title, caption, select
+    from .page import FigureEntry, write_index
+    from .sweep_aggregation import pivots, summary_table
+    from .sweep_factors import jobs_table
+    from .sweep_figures import sweep_figures
+    from .tables import case_table, cases_table, compact_legend, compact_table
+
+    out_dir = Path(out) if out is not None else default_out(root)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        (out_dir / TABLES_DIR).mkdir(exist_ok=True)
+    except OSError as exc:
+        raise MsevError(f"{out_dir}: cannot write the report here ({exc.strerror})") from None
+    _clean(out_dir)
+    logs = [r.log for r in runs if r.log is not None]
+    label_of = {r.log.path: r.label for r in runs if r.log is not None}
+    per_run = {r.label: case_table(r.log) for r in runs if r.log is not None and r.log.cases}
+
+    tables = _Tables(out_dir)
+    cases = cases_table(runs, per_run)
+    tables.add(
+        "cases",
+        "Per run and case: tracking error, correction, saturation, final estimates",
+        cases,
+        notes=["saturation_pct: percent of samples with the input at a bound. du_clips, "
+               "du_clip_pct: number and percent of the steps whose correction Δu was clipped at "
+               "the case's bound (controller.du_max, or its controller.case_overrides entry). "
+               "time_constant_agreement: median of |ln(τ_ARMAX/τ_lin)| after the first "
+               f"{BURN_IN * 100:g} % of the run (0: identical; 0.69: a factor of two)."],
+    )  # fmt: skip
+
+    jobs = None
+    if len(runs) > 1:
+        jobs = jobs_table(runs)
+        tables.add("jobs", "Sweep: one row per job, its overrides as columns", jobs)
+        pivot_tables = pivots(jobs)
+        for p in pivot_tables:
+            stem = f"pivot_{p.metric}_{p.case}{p.suffix}"
+            group = ", ".join(f"{k} = {v}" for k, v in p.group.items())
+            title = f"{p.metric} of the {p.case} case over N × n" + (f" ({group})" if group else "")
+            note = "mean ± 95 % CI over seeds" if p.replicated else "one run per cell"
+            tables.add(stem, title, p.table("mean"), display=p.display(), notes=[note])
+            if p.replicated:
+                tables.add(f"{stem}_ci95", title + ": 95 % CI half-width", p.table("ci"))
+        summary = summary_table(jobs)
+        if summary is not None:
+            numeric, display = summary
+            tables.add(
+                "summary", "Mean ± 95 % CI over repeated seeds", numeric, display=display,
+                notes=["Student-t interval of the mean; failed cases are left out."],
+            )  # fmt: skip
+
+    compare = comparable(runs, jobs)
+    if compare:
+        numeric, display = comparison_table(runs)
+        tables.add(
+            "comparison", "Controllers compared: mean ± 95 % CI over the seeds", numeric,
+            display=display,
+            notes=["Failed cases are counted, not averaged. saturation_pct: percent of samples "
+                   "with the input at a bound. du_clips, du_clip_pct: number and percent of the "
+                   "steps whose correction was clipped at the case's du_max. step_us: the "
+                   "controller's wall time per step (estimator included), in microseconds."],
+        )  # fmt: skip
+
+    def finish(fig):
+        """The caption of ``fig``, drawn into it as its title when ``titles`` is set."""
+        if titles:
+            add_title(fig)
+        return caption(fig).replace("\n", " ")
+
+    def wide(fig):
+        return bool(fig.get_size_inches()[0] > FIGSIZE[0] + 0.1)
+
+    figures, skipped = [], []
+    if compare:
+        units = case_units(logs)
+        for name, draw in (
+            ("comparison_rms_distribution", distribution_figure),
+            ("comparison_traces", traces_figure),
+        ):
+            fig = draw(runs, units)
+            title, is_wide = finish(fig), wide(fig)
+            files = _save(fig, out_dir, name, formats)
+            figures.append(FigureEntry(name, title, files, "all runs", None, "comparison",
+                                       group="comparison", wide=is_wide))  # fmt: skip
+    for spec in FIGURES:
+        tag = f"fig{spec.number:02d}"
+        log = select(spec, logs)
+        if log is None:
+            skipped.append(spec.missing(logs))
+            continue
+        try:
+            fig = spec.draw(log)
+        except Exception as exc:  # noqa: BLE001 - one bad log must not stop the report
+            skipped.append(f"{tag} could not be drawn from {label_of[log.path]}: {exc}")
+            continue
+        # the caption as drawn (fig14's names the model order, fig12's the clips); _save clears
+        title = finish(fig) or spec.caption
+        files = _save(fig, out_dir, spec.name, formats)
+        group = ROW_GROUPS.get(spec.number, "")
+        figures.append(
+            FigureEntry(spec.name, title, files, label_of[log.path], spec.case, group=group)
+        )
+
+    if jobs is not None:
+        for name, _, fig in sweep_figures(jobs, case_units(logs), pivot_tables):
+            title, is_wide = finish(fig), wide(fig)
+            files = _save(fig, out_dir, name, formats)
+            group = re.sub(r"_(vs_horizon|vs_order|heatmap)", "", name, count=1)
+            figures.append(FigureEntry(name, title, files, "all jobs", None, "sweep",
+                                       group=group, wide=is_wide))  # fmt: skip
+
+    manifest = pd.DataFrame(
+        [{"figure": f.name, "title": f.title, "run": f.source, "case": f.case or "",
+          "files": " ".join(f.files.values())} for f in figures],
+        columns=["figure", "title", "run", "case", "files"],
+    )  # fmt: skip
+    tables.add("figures", "Figures written and the run each comes from", manifest, index=False)
+    index = write_index(out_dir, root, runs, figures, skipped, tables.entries)
+
+    for run in runs:
+        if run.log is None:
+            print(f"! {run.error}", file=stream)
+            continue
+        print(f"== {run.path}  [status: {run.status}]", file=stream)
+        if run.error:
+            for line in textwrap.wrap(f"error: {run.error}", 97):
+                print(f"   {line}", file=stream)
+        if run.label in per_run:
+            print(compact_table(per_run[run.label], legend=False), file=stream)
+    if per_run:
+        print(compact_legend(case_units(logs)), file=stream)
+        print(f"full tables: {out_dir / TABLES_DIR}/cases.csv (.md, .tex)", file=stream)
+    for line in skipped:
+        print(line, file=stream)
+    print(f"report: {index} ({len(figures)} figures, {len(tables.entries)} tables)", file=stream)
+    return 0
