@@ -27,7 +27,7 @@ def one(job):
     overrides = [f"controller.U={U}", f"controller.W={W}", f"controller.S={S}", f"seed={seed}"]
     cfg = validate(compose_config([*overrides, "cases=[adaptive,fixed]", "progress=false"]))
     rows = []
-    for case in run(cfg).cases:
+    for case in run(cfg).case_results:
         rms = case.metrics["rms_tracking_error"] if case.status == "complete" else float("inf")
         rows.append({"U": U, "W": W, "S": S, "seed": seed, "case": case.name, "rms": rms})
     return rows

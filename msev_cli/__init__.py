@@ -15,8 +15,11 @@ The Python API (:mod:`msev_cli.api`)::
     result = msev.run(["horizon=20"])          # simulate, as `msev run horizon=20`, no file
     result.metrics                             # one row per case
     result.frame("adaptive")                   # a case as a DataFrame indexed by time
-    log = msev.read_log("runs/x/log.h5")       # a log; log.frame("fixed")
+    log = msev.read_log("runs/x/log.h5")       # a log; log.metrics, log.frame("fixed")
     msev.report("runs/multirun/x")             # the report of a run or a sweep
+
+One result type per layer: :class:`RunResult` is a run in memory (what :func:`run` returns), and
+:class:`RunLog` a log on disk (what :func:`read_log` returns, and what the report reads).
 """
 
 from importlib.metadata import PackageNotFoundError, version
@@ -28,11 +31,12 @@ try:
 except PackageNotFoundError:  # pragma: no cover - running from a bare checkout
     __version__ = "0.0.0+unknown"
 
-__all__ = ["Result", "__version__", "compose", "read_log", "report", "run"]
+__all__ = ["RunLog", "RunResult", "__version__", "compose", "read_log", "report", "run"]
 
 # loaded when first used, so that `import msev_cli` stays cheap
 _HOMES = {
-    "Result": "api",
+    "RunResult": "simulate",
+    "RunLog": "log",
     "compose": "api",
     "run": "api",
     "read_log": "log",

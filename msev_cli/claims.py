@@ -66,7 +66,7 @@ def measure(seeds, overrides=(), progress=False):
     out = {}
     for seed in seeds:
         cfg = validate(compose_config([*overrides, f"seed={seed}", "progress=false"]))
-        for case in run(cfg, progress=progress).cases:
+        for case in run(cfg, progress=progress).case_results:
             row = out.setdefault(case.name, {k: [] for k in
                                              ("rms", "status", "agreement", "step_seconds",
                                               "rms_input_late")})  # fmt: skip

@@ -19,6 +19,7 @@ import yaml
 
 from . import __version__
 from .errors import LogError
+from .frames import CaseTables
 
 # libyaml's loader when PyYAML has it: 3 ms for a run's config against 20 ms for the pure-Python
 # one (a sweep's summary and a report read the config of every log).
@@ -169,8 +170,11 @@ def _plain(value):
 
 
 @dataclass
-class RunLog:
-    """A log read into memory.
+class RunLog(CaseTables):
+    """A log on disk, read into memory: what :func:`read_log` returns, and all that the report
+    reads. The run it records was a :class:`msev_cli.simulate.RunResult` in memory; ``cases``,
+    ``frame(case)`` and ``metrics`` are the same as that result's
+    (:class:`~msev_cli.frames.CaseTables`).
 
     Attributes
     ----------
@@ -185,22 +189,55 @@ class RunLog:
         HDF5 path -> units, for datasets that have them.
     group_attrs : dict
         Group path -> attributes.
+    label : str
+        The log's name in a report: the directory that holds it, or, for a log that
+        :func:`msev_cli.report.load_runs` found under its PATH, that directory relative to PATH
+        (a sweep job's override directory).
+    read_error : str or None
+        Why the file could not be read, for a log that the report lists all the same
+        (:func:`msev_cli.report.load_runs`; everything else is then empty); None for a log read.
     """
 
     path: Path
-    attrs: dict
-    config: dict
+    attrs: dict = field(default_factory=dict)
+    config: dict = field(default_factory=dict)
     data: dict = field(default_factory=dict)
     units: dict = field(default_factory=dict)
     group_attrs: dict = field(default_factory=dict)
+    label: str = ""
+    read_error: str | None = None
+
+    def __post_init__(self):
+        self.path = Path(self.path)
+        if not self.label:
+            self.label = self.path.parent.name or self.path.resolve().parent.name
+
+    @property
+    def readable(self) -> bool:
+        """False for a file that could not be read (:attr:`read_error`)."""
+        return self.read_error is None
 
     @property
     def status(self) -> str:
+        """The root attribute ``status`` (``complete``, ``failed``); ``unreadable`` for a file that
+        could not be read."""
+        if self.read_error is not None:
+            return "unreadable"
         return self.attrs.get("status", "unknown")
 
     @property
     def complete(self) -> bool:
         return self.status == "complete"
+
+    @property
+    def error(self) -> str | None:
+        """Why the file could not be read, or the ``error`` attribute of a run that failed
+        (``failed (no error recorded)`` without one); None for a complete run."""
+        if self.read_error is not None:
+            return self.read_error
+        if self.complete:
+            return None
+        return str(self.attrs.get("error") or "failed (no error recorded)")
 
     @property
     def plant_kind(self) -> str:
@@ -220,24 +257,35 @@ class RunLog:
             return [str(c) for c in np.atleast_1d(order)]
         return sorted({p.split("/")[1] for p in self.data if p.startswith("cases/")})
 
+    @property
+    def time(self):
+        """The ``/time`` dataset: t_k = kT [s]."""
+        return self.data["time"]
+
     def case(self, name) -> dict:
         """Datasets of one case, keyed by their name inside ``/cases/<name>``."""
         prefix = f"cases/{name}/"
         return {p[len(prefix) :]: v for p, v in self.data.items() if p.startswith(prefix)}
 
-    def frame(self, name):
-        """Case ``name`` as a pandas DataFrame indexed by time, the 2-D datasets as named columns
-        (:func:`msev_cli.frames.case_frame`)."""
-        from .frames import case_frame
-
-        if name not in self.cases:
-            raise KeyError(f"no case {name!r} in {self.path}; cases: {', '.join(self.cases)}")
-        return case_frame(self.case(name), self.data["time"])
-
     def group(self, name) -> dict:
         """Datasets of any group, keyed by their name inside it."""
         prefix = f"{name}/"
         return {p[len(prefix) :]: v for p, v in self.data.items() if p.startswith(prefix)}
+
+    @property
+    def _where(self):
+        return f" in {self.path}"
+
+    def _case_arrays(self, name):
+        return self.case(name)
+
+    def _case_record(self, name):
+        attrs = self.group_attrs.get(f"cases/{name}", {})
+        clips = attrs.get("events_du_clips")
+        return {"status": str(attrs.get("status", "unknown")),
+                "failed_step": int(attrs.get("failed_step", -1)),
+                "metrics": self.group(f"metrics/{name}"),
+                "du_clips": float("nan") if clips is None else int(clips)}  # fmt: skip
 
     def __getitem__(self, key):
         return self.data[key.strip("/")]

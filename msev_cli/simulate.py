@@ -23,6 +23,7 @@ from tqdm import tqdm
 from . import controllers
 from . import log as runlog
 from .errors import SimulationFailure
+from .frames import CaseTables
 from .metrics import case_metrics
 from .plant import kind_module
 
@@ -200,24 +201,64 @@ def _python_loop(plant, controller, e_m, excitation, bound, limit, arr, progress
 
 
 @dataclass
-class RunResult:
-    """Everything one run produces, ready for :func:`msev_cli.log.write_log`.
+class RunResult(CaseTables):
+    """A run in memory: what :func:`run` (and :func:`msev_cli.run`) returns, and what
+    :func:`write_run_log` writes as ``log.h5``; :class:`msev_cli.log.RunLog` is that log read back.
 
-    ``groups`` are run-level datasets (HDF5 path -> array or (array, units)) and ``extra``
-    run-level group attributes, both from the plant; ``plant_kind`` is recorded as the log's root
-    attribute.
+    ``frame(case)`` and ``metrics`` are those of a :class:`~msev_cli.log.RunLog`
+    (:class:`~msev_cli.frames.CaseTables`).
+
+    Attributes
+    ----------
+    config : dict
+        The validated configuration.
+    time : ndarray, shape (K,)
+        t_k = kT [s].
+    case_results : list of CaseResult
+        Every case, in the order run.
+    groups : dict
+        Run-level datasets from the plant: HDF5 path -> array or (array, units).
+    extra : dict
+        Run-level group attributes from the plant: group path -> attributes.
+    plant_kind : str
+        The plant kind, recorded as the log's root attribute ``plant_kind``.
+    path : pathlib.Path or None
+        The log written of it (:func:`write_run_log`; :func:`msev_cli.run` given ``log``).
     """
 
     config: dict
     time: np.ndarray
-    cases: list
+    case_results: list
     groups: dict = field(default_factory=dict)
     extra: dict = field(default_factory=dict)
     plant_kind: str = ""
+    path: Path | None = None
 
     @property
-    def status(self):
-        return "complete" if all(c.status == "complete" for c in self.cases) else "failed"
+    def cases(self) -> list[str]:
+        """The case names, in the order run."""
+        return [c.name for c in self.case_results]
+
+    @property
+    def status(self) -> str:
+        """``complete``, or ``failed`` when a case failed."""
+        return "complete" if all(c.status == "complete" for c in self.case_results) else "failed"
+
+    def case(self, name) -> CaseResult:
+        """The :class:`CaseResult` of case ``name``; KeyError for a case the run does not have."""
+        self._check_case(name)
+        return self.case_results[self.cases.index(name)]
+
+    def _case_arrays(self, name):
+        return self.case(name).arrays
+
+    def _case_record(self, name):
+        case = self.case(name)
+        return {"status": case.status, "failed_step": case.failed_step, "metrics": case.metrics,
+                "du_clips": case.events.get("du_clips", 0)}  # fmt: skip
+
+    def __repr__(self):
+        return f"RunResult(cases={self.cases}, status={self.status!r}, path={self.path})"
 
 
 def run(config, progress=False, compiled=False):
@@ -268,8 +309,8 @@ def log_contents(result: RunResult):
     only)."""
     light = result.config.get("log", "full") == "light"
     data = {"time": (result.time, "s")}
-    gattrs = {"cases": {"order": [c.name for c in result.cases]}, "metrics": {}}
-    for case in result.cases:
+    gattrs = {"cases": {"order": result.cases}, "metrics": {}}
+    for case in result.case_results:
         for key, value in case.arrays.items():
             if light and key not in LIGHT_DATASETS:
                 continue
@@ -317,15 +358,15 @@ def execute_cases(config, out_dir, progress=False, overrides=(), compiled=False)
         return path, "failed", error, {}
     error = write_run_log(result, path, overrides)
     cases = {c.name: (c.status, float(c.metrics.get("rms_tracking_error", float("nan"))))
-             for c in result.cases}  # fmt: skip
+             for c in result.case_results}  # fmt: skip
     return path, result.status, error, cases
 
 
 def write_run_log(result: RunResult, path, overrides=()):
-    """Write the log of ``result`` to ``path`` (atomically); return the error text of its failed
-    cases, or None."""
+    """Write the log of ``result`` to ``path`` (atomically) and record it as ``result.path``;
+    return the error text of its failed cases, or None."""
     data, gattrs = log_contents(result)
-    failed = [c for c in result.cases if c.status != "complete"]
+    failed = [c for c in result.case_results if c.status != "complete"]
     error = "; ".join(f"{c.name}: step {c.failed_step}: {c.reason}" for c in failed) or None
     runlog.write_log(
         path,
@@ -336,4 +377,5 @@ def write_run_log(result: RunResult, path, overrides=()):
         attrs={"overrides": list(overrides), "plant_kind": result.plant_kind},
         error=error,
     )
+    result.path = Path(path)
     return error

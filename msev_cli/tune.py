@@ -118,7 +118,7 @@ def evaluate(case_name, config, params, seeds):
     values = []
     for seed in seeds:
         cfg["seed"] = int(seed)
-        case = run(validate(cfg)).cases[0]
+        case = run(validate(cfg)).case_results[0]
         rms = case.metrics.get("rms_tracking_error", float("nan"))
         ok = case.status == "complete" and np.isfinite(rms)
         values.append(float(rms) if ok else penalty(cfg))

@@ -17,7 +17,6 @@ import numpy as np
 
 from msev_cli.log import config_to_yaml, read_log, write_log
 from msev_cli.metrics import case_metrics
-from msev_cli.report.tables import Run
 
 CASES = ("adaptive", "fixed", "open_loop")
 MODEL_FREE = ("pid",)
@@ -337,8 +336,8 @@ def sweep_logs(root, *, horizons, orders, seeds=None, failed=None, **kwargs):
 
     Returns
     -------
-    list of msev_cli.report.tables.Run
-        In the order written (N, then n, then the seed), each with the log's error if it failed.
+    list of msev_cli.log.RunLog
+        In the order written (N, then n, then the seed), each labelled with its directory.
     """
     runs = []
     for N in horizons:
@@ -352,8 +351,7 @@ def sweep_logs(root, *, horizons, orders, seeds=None, failed=None, **kwargs):
                     Path(root) / label, horizon=N, order=n, seed=seed or 0, overrides=overrides,
                     failed=(failed or {}).get((N, n, seed)), **kwargs,
                 )  # fmt: skip
-                log = read_log(path)
-                runs.append(Run(label, path, log, None if log.complete else log.attrs["error"]))
+                runs.append(read_log(path))
     return runs
 
 
@@ -369,12 +367,12 @@ def stored_metric(runs, case, name, N, n):
     ``N`` and order ``n`` whose ``case`` completed: what an aggregate over seeds averages."""
     out = []
     for run in runs:
-        if run.log is None or case not in run.log.cases:
+        if not run.readable or case not in run.cases:
             continue
-        cfg = run.log.config
+        cfg = run.config
         calm = cfg["disturbance"]["kind"] == "none"
         if not calm or (cfg["horizon"], cfg["model"]["order"]) != (N, n):
             continue
-        if run.log.group_attrs[f"cases/{case}"]["status"] == "complete":
+        if run.group_attrs[f"cases/{case}"]["status"] == "complete":
             out.append(float(h5(run.path, f"metrics/{case}/{name}")))
     return np.array(out)

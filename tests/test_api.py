@@ -1,6 +1,7 @@
 """The Python API: msev.run from overrides or a config, results as DataFrames, logs read back."""
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import msev_cli as msev
@@ -31,6 +32,7 @@ def test_run_from_a_config_dict_and_with_a_log(tmp_path):
     assert log.config["seed"] == 4 and log.complete
     pd_result, pd_log = result.frame("fixed"), log.frame("fixed")
     assert pd_result.sort_index(axis=1).equals(pd_log.sort_index(axis=1))  # the same numbers
+    pd.testing.assert_frame_equal(result.metrics, log.metrics)  # one table, in memory or on disk
     with pytest.raises(ConfigError, match="seed"):
         msev.run(config={**cfg, "seed": -1})
     with pytest.raises(ValueError):
@@ -53,6 +55,15 @@ def test_a_case_frame_names_the_two_dimensional_datasets(tmp_path):
     assert result.metrics.loc["adaptive", "status"] == "complete"
     with pytest.raises(KeyError, match="no case"):
         result.frame("magic")
+
+
+def test_one_result_type_per_layer():
+    from msev_cli import log, simulate
+
+    types = {name for name in msev.__all__ if isinstance(getattr(msev, name), type)}
+    assert types == {"RunResult", "RunLog"}
+    assert msev.RunResult is simulate.RunResult and msev.RunLog is log.RunLog
+    assert not hasattr(msev, "Result")
 
 
 def test_import_is_cheap_and_the_api_lazy():

@@ -115,7 +115,7 @@ def test_simulated_known_parameter_loops_match_the_reference_table(compose, esti
                      "cases=[gmv_fixed,lqg_fixed]", f"controller.state_estimate={estimate}",
                      f"controller.gmv.lam={lam}", f"controller.U={lam}")  # fmt: skip
     result = run(cfg)
-    for case, law in zip(result.cases, ("gmv", "lqg"), strict=True):
+    for case, law in zip(result.case_results, ("gmv", "lqg"), strict=True):
         assert case.status == "complete"
         y, u = case.arrays["tracking_error"][burn:], case.arrays["u_dev"][burn:]
         ref_y, ref_u = TABLE[law, estimate][lam]
@@ -132,7 +132,7 @@ def test_gmv_is_msev_with_output_weight_and_no_cross_term(compose, estimate, lam
                   "controller.W=[1,0]", "controller.S=0", f"controller.U={lam}",
                   f"controller.gmv.lam={lam}", f"controller.state_estimate={estimate}",
                   "cases=[adaptive,gmv]")  # fmt: skip
-    msev, gmv = run(cfg).cases
+    msev, gmv = run(cfg).case_results
     assert msev.status == gmv.status == "complete"
     assert np.std(msev.arrays["du"]) > 0.1  # the law acts
     np.testing.assert_allclose(gmv.arrays["du"], msev.arrays["du"], rtol=1e-9, atol=1e-12)
@@ -146,7 +146,7 @@ def test_minimum_variance_diverges_on_example_a(compose):
     assert np.max(np.abs(np.linalg.eigvals(A_cl))) == pytest.approx(1 / 0.9, rel=1e-9)
     cfg = _example_a(compose, "samples=2000", "cases=[gmv_fixed,mv,lqg_fixed]",
                      "controller.gmv.lam=0", "controller.U=0.05")  # fmt: skip
-    fixed_mv, adaptive_mv, lqg = run(cfg).cases
+    fixed_mv, adaptive_mv, lqg = run(cfg).case_results
     # the input grows as (1/0.9)^k while the output stays near the noise, until round-off in
     # the cancellation of the NMP zero lets the output go too
     assert fixed_mv.status == "failed" and "max_error" in fixed_mv.reason
@@ -158,7 +158,7 @@ def test_minimum_variance_diverges_on_example_a(compose):
     assert lqg.status == "complete"
     # the adaptive MV needs excitation to identify B; with the plant's own it diverges too
     excited = run(compose("plant=armax_nmp", "controller.du_max=null", "cases=[mv]", "seed=1"))
-    assert excited.cases[0].status == "failed"
+    assert excited.case_results[0].status == "failed"
     assert adaptive_mv.arrays["du"][0] == 0.0  # no law for the zero estimate (b1 = 0)
 
 

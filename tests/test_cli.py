@@ -161,7 +161,7 @@ def test_the_memory_estimate_is_the_size_of_the_arrays_held(compose):
     from msev_cli.simulate import run
 
     cfg = compose("plant=armax", "model.order=3", "samples=500", "cases=[adaptive,pid]")
-    held = sum(a.nbytes for c in run(cfg).cases for a in c.arrays.values())
+    held = sum(a.nbytes for c in run(cfg).case_results for a in c.arrays.values())
     assert 0.8 * held <= estimate(cfg) <= 1.5 * held
 
 

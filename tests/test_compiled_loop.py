@@ -18,8 +18,8 @@ def bits(a):
 
 
 def assert_same_cases(python, compiled):
-    assert [c.name for c in python.cases] == [c.name for c in compiled.cases]
-    for p, c in zip(python.cases, compiled.cases, strict=True):
+    assert [c.name for c in python.case_results] == [c.name for c in compiled.case_results]
+    for p, c in zip(python.case_results, compiled.case_results, strict=True):
         assert (p.status, p.failed_step, p.reason) == (c.status, c.failed_step, c.reason), p.name
         assert p.events == c.events, p.name
         assert list(p.events) == list(c.events), p.name  # in the same order, as the log keeps it
@@ -43,8 +43,8 @@ def test_the_default_cases_are_bitwise_those_of_the_python_loop(compose, seed):
     assert python.status == "complete"
     assert_same_cases(python, compiled)
     # it did run compiled: the controller's wall time is not measured there
-    assert all(np.isfinite(c.step_seconds) for c in python.cases)
-    assert all(np.isnan(c.step_seconds) for c in compiled.cases)
+    assert all(np.isfinite(c.step_seconds) for c in python.case_results)
+    assert all(np.isnan(c.step_seconds) for c in compiled.case_results)
 
 
 def test_a_failure_is_recorded_at_the_same_step_with_the_same_reason(compose):
@@ -53,7 +53,7 @@ def test_a_failure_is_recorded_at_the_same_step_with_the_same_reason(compose):
         python, compiled = both(compose(*SHORT, "seed=2", *extra))
         assert python.status == "failed", extra
         assert_same_cases(python, compiled)
-    assert "max_theta_deg" in python.cases[0].reason
+    assert "max_theta_deg" in python.case_results[0].reason
 
 
 @pytest.mark.parametrize(
@@ -68,7 +68,7 @@ def test_a_failure_is_recorded_at_the_same_step_with_the_same_reason(compose):
 )
 def test_the_safeguards_act_and_count_as_in_the_python_loop(compose, extra, event):
     python, compiled = both(compose(*SHORT, "seed=4", *extra))
-    assert python.cases[0].events[event] > 0
+    assert python.case_results[0].events[event] > 0
     assert_same_cases(python, compiled)
 
 
@@ -80,7 +80,7 @@ def test_what_it_does_not_run_falls_back_to_the_python_loop(compose):
         plant.start(cfg["samples"], lambda purpose: np.random.default_rng(0))
         assert (plant.compiled_args() is None) == ("disturbance=dryden" in extra)
         python, compiled = both(cfg)
-        assert not any(np.isnan(c.step_seconds) for c in compiled.cases)
+        assert not any(np.isnan(c.step_seconds) for c in compiled.case_results)
         assert_same_cases(python, compiled)
 
 

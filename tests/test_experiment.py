@@ -69,7 +69,7 @@ def test_a_diverging_case_fails_alone_with_step_and_reason(tmp_path, cache, comp
 
 def test_paper_weights_keep_the_ordering_adaptive_fixed_open_loop(cache, compose):
     for seed in (0, 1):
-        cases = run(compose("controller=paper", f"seed={seed}", f"cache_dir={cache}")).cases
+        cases = run(compose("controller=paper", f"seed={seed}", f"cache_dir={cache}")).case_results
         rms = {c.name: c.metrics["rms_tracking_error"] for c in cases}
         assert rms["adaptive"] < rms["fixed"] < rms["open_loop"], rms
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from msev_cli.errors import LogError
-from msev_cli.log import SCHEMA_VERSION, read_log, write_log
+from msev_cli.log import SCHEMA_VERSION, RunLog, read_log, write_log
 from msev_cli.simulate import execute
 
 
@@ -46,6 +46,37 @@ def test_header_only_read_has_the_status_and_config_but_no_data(armax_log):
     assert head.attrs == full.attrs and head.config == full.config
     assert head.complete and head.config["model"]["order"] == 3
     assert head.data == {} and head.group_attrs == {}
+
+
+def test_a_log_has_the_metrics_and_the_frames_of_its_run(armax_log):
+    path, _ = armax_log
+    log, light = read_log(path), read_log(path, data="metrics", config=False)
+    metrics = log.metrics
+    assert list(metrics.index) == log.cases and (metrics["status"] == "complete").all()
+    assert list(metrics.columns[:6]) == ["status", "failed_step", "rms_tracking_error",
+                                         "max_tracking_error", "rms_correction",
+                                         "saturation_fraction"]  # fmt: skip
+    assert metrics.columns[-1] == "du_clips" and (metrics["failed_step"] == -1).all()
+    with h5py.File(path, "r") as f:
+        stored = f["metrics/fixed/rms_tracking_error"][()]
+    assert metrics.loc["fixed", "rms_tracking_error"] == stored
+    assert light.metrics.equals(metrics)  # data="metrics" reads all that the table needs
+    frame = log.frame("adaptive")
+    np.testing.assert_array_equal(frame["tracking_error"], log.case("adaptive")["tracking_error"])
+    with pytest.raises(KeyError, match=f"no case 'magic' in {path}"):
+        log.frame("magic")
+
+
+def test_a_log_that_cannot_be_read_is_a_run_log_with_its_reason(tmp_path):
+    log = RunLog(tmp_path / "seed=3" / "log.h5", read_error="corrupt")
+    assert log.label == "seed=3" and not log.readable and not log.complete
+    assert (log.status, log.error, log.cases) == ("unreadable", "corrupt", [])
+    assert log.metrics.empty and list(log.metrics.columns) == ["status", "failed_step", "du_clips"]
+    path = write_log(tmp_path / "x" / "log.h5", config_yaml="a: 1\n", status="failed",
+                     datasets={})  # fmt: skip
+    failed = read_log(path)
+    assert failed.readable and failed.status == "failed"
+    assert failed.error == "failed (no error recorded)" and failed.label == "x"
 
 
 def test_log_is_plain_hdf5_readable_without_msev(armax_log):

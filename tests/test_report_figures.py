@@ -14,7 +14,6 @@ from msev_cli.log import read_log
 from msev_cli.report import figures as F
 from msev_cli.report.sweep_factors import jobs_table
 from msev_cli.report.sweep_figures import sweep_figures
-from msev_cli.report.tables import Run
 
 from .synthetic_logs import MODEL_FREE, aircraft_log, armax_log, raised_log
 
@@ -369,7 +368,7 @@ def test_no_sweep_figures_when_nothing_but_the_seed_varies(tmp_path):
     runs = []
     for seed in (0, 1, 2):
         path = aircraft_log(tmp_path / f"seed={seed}", seed=seed, K=20, overrides=[f"seed={seed}"])
-        runs.append(Run(f"seed={seed}", path, read_log(path)))
+        runs.append(read_log(path))
     assert sweep_figures(jobs_table(runs)) == []
 
 

@@ -10,12 +10,11 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from msev_cli.log import read_log
+from msev_cli.log import RunLog, read_log
 from msev_cli.report.log_values import model_order
 from msev_cli.report.sweep_aggregation import ci95, pivots, summary_table
 from msev_cli.report.sweep_factors import _merge_case_orders, cases_of, jobs_table, parse_overrides
 from msev_cli.report.tables import (
-    Run,
     case_table,
     cases_table,
     to_latex,
@@ -94,9 +93,9 @@ def test_metrics_are_computed_from_the_arrays_when_the_log_has_none(tmp_path, h5
 
 def test_cases_table_stacks_every_readable_run(tmp_path):
     runs = [
-        Run("a", p := aircraft_log(tmp_path / "a", order=2, K=30), read_log(p)),
-        Run("b", p := aircraft_log(tmp_path / "b", order=4, K=30), read_log(p)),
-        Run("bad", corrupt_file(tmp_path / "bad"), None, "not a log"),
+        read_log(aircraft_log(tmp_path / "a", order=2, K=30)),
+        read_log(aircraft_log(tmp_path / "b", order=4, K=30)),
+        RunLog(corrupt_file(tmp_path / "bad"), read_error="not a log"),
     ]
     table = cases_table(runs)
     assert list(table.index) == [(r, c) for r in "ab" for c in ("adaptive", "fixed", "open_loop")]
@@ -152,8 +151,8 @@ def test_a_log_of_model_free_cases_only_has_no_parameter_columns(tmp_path, write
 
 def test_cases_table_leaves_the_parameters_of_a_model_free_case_empty(tmp_path):
     runs = [
-        Run("a", p := aircraft_log(tmp_path / "a", order=2, K=30), read_log(p)),
-        Run("b", p := armax_log(tmp_path / "b", order=3, K=30, model_free=MODEL_FREE), read_log(p)),
+        read_log(aircraft_log(tmp_path / "a", order=2, K=30)),
+        read_log(armax_log(tmp_path / "b", order=3, K=30, model_free=MODEL_FREE)),
     ]
     table = cases_table(runs)
     assert table.index[-1] == ("b", "pid")
@@ -224,7 +223,7 @@ def test_a_stored_override_that_hydra_cannot_parse_does_not_stop_the_jobs_table(
     for N in (2, 4):
         label = f"horizon={N}"
         path = aircraft_log(tmp_path / label, horizon=N, K=20, overrides=[label, "odd=[1,", "~x"])
-        runs.append(Run(label, path, read_log(path)))
+        runs.append(read_log(path))
     jobs = jobs_table(runs)
     assert list(jobs["horizon"]) == [2, 4] and list(jobs["odd"]) == ["[1,", "[1,"]
     assert "x" not in jobs
@@ -238,10 +237,12 @@ def sweep(tmp_path_factory, synthetic_sweep):
         failed={(4, 2, 1): {"fixed": 10}},
     )  # fmt: skip
     path = aircraft_log(root / "turb", disturbance="paper", K=30, overrides=["disturbance=paper"])
-    runs.append(Run("turb", path, read_log(path)))
+    runs.append(read_log(path))
     path = raised_log(root / "horizon=20")
-    runs.append(Run("horizon=20", path, read_log(path), "RuntimeError: trim did not converge"))
-    runs.append(Run("horizon=8,model.order=2", root / "bad" / "log.h5", None, "corrupt"))
+    runs.append(read_log(path))
+    runs.append(
+        RunLog(root / "bad" / "log.h5", label="horizon=8,model.order=2", read_error="corrupt")
+    )
     return runs, jobs_table(runs)
 
 
@@ -311,7 +312,7 @@ def test_no_summary_when_no_seed_repeats(tmp_path):
     runs = []
     for N in (2, 4):
         path = aircraft_log(tmp_path / f"h{N}", horizon=N, K=20, overrides=[f"horizon={N}"])
-        runs.append(Run(f"h{N}", path, read_log(path)))
+        runs.append(read_log(path))
     jobs = jobs_table(runs)
     assert summary_table(jobs) is None
     (p, *_) = pivots(jobs)
@@ -327,7 +328,7 @@ def test_a_factor_that_repeats_another_does_not_split_the_pivots(tmp_path):
                 tmp_path / label, horizon=N, disturbance=kind, K=20,
                 overrides=[f"horizon={N}", f"disturbance.kind={kind}"],
             )  # fmt: skip
-            runs.append(Run(label, path, read_log(path)))
+            runs.append(read_log(path))
     jobs = jobs_table(runs)
     assert list(jobs["disturbance.kind"]) == list(jobs["disturbance"])  # the same factor twice
     groups = {tuple(p.group.items()) for p in pivots(jobs)}
@@ -411,7 +412,7 @@ def test_the_cases_of_a_sweep_are_its_logs_in_the_order_they_ran_them(tmp_path):
     for N, cases, free in [(2, ("fixed", "adaptive"), ()), (4, ("adaptive",), MODEL_FREE)]:
         label = f"horizon={N}"
         path = aircraft_log(tmp_path / label, horizon=N, K=20, cases=cases, model_free=free)
-        runs.append(Run(label, path, read_log(path)))
+        runs.append(read_log(path))
     jobs = jobs_table(runs)
     assert cases_of(jobs) == ["fixed", "adaptive", "pid"]  # not adaptive first
     assert [p.case for p in pivots(jobs) if p.metric == "rms_tracking_error"] == cases_of(jobs)
@@ -448,7 +449,7 @@ def test_the_clip_count_and_share_sit_beside_the_saturation_in_the_cases_table(t
         assert table.loc[case, "du_clip_pct"] == pytest.approx(100 * clips / 50)
     assert table.loc["fixed", "du_clips"] > table.loc["adaptive", "du_clips"] > 0
     assert table.loc["open_loop", "du_clips"] == 0
-    stacked = cases_table([Run("a", path, log)])
+    stacked = cases_table([log])
     assert stacked.loc[("a", "fixed"), "du_clips"] == table.loc["fixed", "du_clips"]
     md = to_markdown(stacked)
     assert "| du_clips |" in md and f"| {table.loc['fixed', 'du_clips']} |" in md  # no ".0"
@@ -470,7 +471,7 @@ def test_the_jobs_table_has_the_clip_count_the_pivots_its_share_only(tmp_path, s
     jobs = jobs_table(runs)
     assert jobs["fixed.du_clips"].dtype == "Int64"
     for run in runs:
-        clips = run.log.group_attrs["cases/fixed"]["events_du_clips"]
+        clips = run.group_attrs["cases/fixed"]["events_du_clips"]
         assert jobs.loc[run.label, "fixed.du_clips"] == clips
     metrics = {p.metric for p in pivots(jobs)}
     assert "du_clip_pct" in metrics and "du_clips" not in metrics
@@ -483,9 +484,9 @@ def test_the_comparison_table_has_saturation_and_clips_per_case(tmp_path):
     for seed in (0, 1, 2):
         path = aircraft_log(tmp_path / f"seed={seed}", seed=seed, K=40, du_max=0.005,
                             overrides=[f"seed={seed}"])  # fmt: skip
-        runs.append(Run(f"seed={seed}", path, read_log(path)))
+        runs.append(read_log(path))
     numeric, display = comparison_table(runs)
-    clips = [r.log.group_attrs["cases/fixed"]["events_du_clips"] for r in runs]
+    clips = [r.group_attrs["cases/fixed"]["events_du_clips"] for r in runs]
     assert numeric.loc["fixed", "du_clips.mean"] == pytest.approx(np.mean(clips))
     assert numeric.loc["fixed", "du_clips.ci95"] == pytest.approx(ci95(clips))
     assert numeric.loc["fixed", "du_clip_pct.mean"] == pytest.approx(100 * np.mean(clips) / 40)

@@ -14,7 +14,7 @@ ACTIVE = ["plant=armax", "controller.W=1.0", "controller.S=0.0", "controller.U=0
 def test_adaptive_output_variance_at_most_open_loop_on_the_same_noise(compose):
     cfg = compose(*ACTIVE, "model.order=2", "samples=3000", "plant.excitation_std=0.1", "seed=5")
     result = run(cfg)
-    by_name = {c.name: c for c in result.cases}
+    by_name = {c.name: c for c in result.case_results}
     var = {k: np.var(c.arrays["tracking_error"][500:]) for k, c in by_name.items()}
     assert var["adaptive"] <= var["open_loop"]
     # the true-parameter (fixed) MSEV loop also beats the open loop
@@ -25,7 +25,7 @@ def test_adaptive_output_variance_at_most_open_loop_on_the_same_noise(compose):
 
 def test_cases_share_the_noise_realisation(compose):
     cfg = compose(*ACTIVE, "model.order=2", "samples=200")
-    adaptive, fixed, open_loop = run(cfg).cases
+    adaptive, fixed, open_loop = run(cfg).case_results
     # before any correction acts (du = 0 at k = 0), all cases see the same measured output
     assert adaptive.arrays["y"][0] == fixed.arrays["y"][0] == open_loop.arrays["y"][0]
     # the cases differ only by their corrections: y - (response to du) is common to all
@@ -41,7 +41,7 @@ def test_adding_a_random_stream_changes_no_other_stream(compose):
     base = ["trajectory=short", "samples=40", "cases=[open_loop,adaptive]", "seed=3"]
     calm = run(compose(*base))
     gusty = run(compose(*base, "disturbance=dryden"))
-    for c, g in zip(calm.cases, gusty.cases, strict=True):
+    for c, g in zip(calm.case_results, gusty.case_results, strict=True):
         noise_calm = c.arrays["y"] - c.arrays["tracking_error"]
         noise_gusty = g.arrays["y"] - g.arrays["tracking_error"]
         np.testing.assert_allclose(noise_gusty, noise_calm, rtol=0, atol=1e-12)
@@ -55,7 +55,7 @@ def test_adding_a_random_stream_changes_no_other_stream(compose):
 def test_open_loop_output_is_the_plant_response_to_noise_and_excitation(compose):
     cfg = compose("plant=armax", "model.order=2", "samples=400", "cases=[open_loop, fixed]")
     result = run(cfg)
-    open_loop, fixed = result.cases
+    open_loop, fixed = result.case_results
     np.testing.assert_array_equal(open_loop.arrays["du"], 0.0)
     # the fixed case uses the true plant parameters
     np.testing.assert_allclose(fixed.arrays["theta"][-1], [-1.5, 0.7, 1.0, 0.5, -0.2, 0.1])
@@ -88,26 +88,26 @@ def test_another_plant_named_as_the_truth_is_flown_while_fixed_holds_the_model(c
     # the model is plant=armax; the loop flies Example A (plant=armax_nmp's section)
     base = ["plant=armax", "model.order=2", "samples=300", "cases=[fixed, open_loop]"]
     named = run(compose(*base, "truth=armax_nmp"))
-    fixed, open_loop = named.cases
+    fixed, open_loop = named.case_results
     # the fixed case holds the model's parameters, not the truth's
     np.testing.assert_allclose(fixed.arrays["theta"][-1], [-1.5, 0.7, 1.0, 0.5, -0.2, 0.1])
     # the open loop's output is the truth's response: Example A driven by the same streams
     truth = compose("plant=armax_nmp", "samples=300", "cases=[open_loop]", "model.order=2",
                     "plant.excitation_std=1.0", "noise.var=0")  # fmt: skip
-    alone = run(truth).cases[0]
+    alone = run(truth).case_results[0]
     np.testing.assert_array_equal(
         open_loop.arrays["tracking_error"], alone.arrays["tracking_error"]
     )
     assert not np.array_equal(open_loop.arrays["tracking_error"],
-                              run(compose(*base)).cases[1].arrays["tracking_error"])  # fmt: skip
+                              run(compose(*base)).case_results[1].arrays["tracking_error"])  # fmt: skip
 
 
 def test_the_aircraft_truth_defaults_to_the_model_with_the_mismatch(compose):
     # truth=aerosonde names the model's own configuration: no mass mismatch, no fuel burn
     base = ["trajectory=short", "samples=40", "cases=[open_loop]"]
-    named = run(compose(*base, "truth=aerosonde")).cases[0]
-    matched = run(compose(*base, "mismatch.mass_scale=1", "mismatch.mass_rate=0")).cases[0]
-    default = run(compose(*base)).cases[0]
+    named = run(compose(*base, "truth=aerosonde")).case_results[0]
+    matched = run(compose(*base, "mismatch.mass_scale=1", "mismatch.mass_rate=0")).case_results[0]
+    default = run(compose(*base)).case_results[0]
     np.testing.assert_array_equal(named.arrays["x"], matched.arrays["x"])
     assert not np.array_equal(named.arrays["x"], default.arrays["x"])
 

@@ -38,14 +38,14 @@ import textwrap
 from pathlib import Path
 
 from ..errors import LogError, MsevError
-from ..log import find_logs, read_log
+from ..log import RunLog, find_logs, read_log
 from ..metrics import BURN_IN
 from .log_values import case_units
 
 # pandas, matplotlib and scipy are imported when a report is written, not on import, so that a bad
 # PATH is reported at once.
 
-__all__ = ["FORMATS", "Run", "case_table", "default_out", "load_runs", "report"]
+__all__ = ["FORMATS", "case_table", "default_out", "load_runs", "report"]
 
 FORMATS = ("png", "pdf", "svg")
 """Figure formats ``report`` can write."""
@@ -55,7 +55,7 @@ INDEX_NAME = "index.html"
 
 
 def __getattr__(name):
-    if name in ("Run", "case_table"):
+    if name == "case_table":
         from . import tables
 
         return getattr(tables, name)
@@ -96,34 +96,30 @@ def _label(log_path, root) -> str:
 
 def load_runs(path) -> list:
     """Every log under ``path`` (see :func:`msev_cli.log.find_logs`), read, as a list of
-    :class:`~msev_cli.report.tables.Run`.
+    :class:`~msev_cli.log.RunLog`, each labelled with its directory relative to ``path``
+    (:attr:`~msev_cli.log.RunLog.label`).
 
-    A log that cannot be read is kept as a :class:`Run` with ``log=None`` and its error, unless it
-    is the only one: then, as for a missing path, :class:`~msev_cli.errors.LogError` is raised.
-    It is also raised when ``path`` holds no log at all or none that can be read.
+    A log that cannot be read is kept as a :class:`~msev_cli.log.RunLog` that holds only its path,
+    its label and why (:attr:`~msev_cli.log.RunLog.read_error`; its status is ``unreadable``),
+    unless it is the only one: then, as for a missing path, :class:`~msev_cli.errors.LogError` is
+    raised. It is also raised when ``path`` holds no log at all or none that can be read.
     """
     root = Path(path)
     paths = find_logs(root)
     if not paths:
         raise LogError(f"{root}: no log.h5 found")
-    read = []
+    runs = []
     for p in paths:
         try:
-            read.append((p, read_log(p), None))
+            log = read_log(p)
         except LogError as exc:
             if len(paths) == 1:
                 raise
-            read.append((p, None, str(exc)))
-    if all(log is None for _, log, _ in read):
-        raise LogError(f"{root}: none of its {len(read)} log.h5 files is a readable msev log")
-
-    from .tables import Run
-
-    runs = []
-    for p, log, error in read:
-        if log is not None and not log.complete:
-            error = str(log.attrs.get("error") or "failed (no error recorded)")
-        runs.append(Run(_label(p, root), p, log, error))
+            log = RunLog(p, read_error=str(exc))
+        log.label = _label(p, root)
+        runs.append(log)
+    if not any(log.readable for log in runs):
+        raise LogError(f"{root}: none of its {len(runs)} log.h5 files is a readable msev log")
     return runs
 
 
@@ -234,9 +230,8 @@ def report(path, out=None, formats=("png",), stream=None, titles=False) -> int:
     except OSError as exc:
         raise MsevError(f"{out_dir}: cannot write the report here ({exc.strerror})") from None
     _clean(out_dir)
-    logs = [r.log for r in runs if r.log is not None]
-    label_of = {r.log.path: r.label for r in runs if r.log is not None}
-    per_run = {r.label: case_table(r.log) for r in runs if r.log is not None and r.log.cases}
+    logs = [r for r in runs if r.readable]
+    per_run = {r.label: case_table(r) for r in logs if r.cases}
 
     tables = _Tables(out_dir)
     cases = cases_table(runs, per_run)
@@ -314,15 +309,13 @@ def report(path, out=None, formats=("png",), stream=None, titles=False) -> int:
         try:
             fig = spec.draw(log)
         except Exception as exc:  # noqa: BLE001 - one bad log must not stop the report
-            skipped.append(f"{tag} could not be drawn from {label_of[log.path]}: {exc}")
+            skipped.append(f"{tag} could not be drawn from {log.label}: {exc}")
             continue
         # the caption as drawn (fig14's names the model order, fig12's the clips); _save clears
         title = finish(fig) or spec.caption
         files = _save(fig, out_dir, spec.name, formats)
         group = ROW_GROUPS.get(spec.number, "")
-        figures.append(
-            FigureEntry(spec.name, title, files, label_of[log.path], spec.case, group=group)
-        )
+        figures.append(FigureEntry(spec.name, title, files, log.label, spec.case, group=group))
 
     if jobs is not None:
         for name, _, fig in sweep_figures(jobs, case_units(logs), pivot_tables):
@@ -341,7 +334,7 @@ def report(path, out=None, formats=("png",), stream=None, titles=False) -> int:
     index = write_index(out_dir, root, runs, figures, skipped, tables.entries)
 
     for run in runs:
-        if run.log is None:
+        if not run.readable:
             print(f"! {run.error}", file=stream)
             continue
         print(f"== {run.path}  [status: {run.status}]", file=stream)

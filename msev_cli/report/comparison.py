@@ -36,15 +36,14 @@ COLUMNS = {
 def _records(runs):
     """(seed, case, status, failed_step, metrics, step_seconds) of every case of every log."""
     out = []
-    for run in runs:
-        log = run.log
-        if log is None:
+    for log in runs:
+        if not log.readable:
             continue
         seed = log.config.get("seed")
         for case in log.cases:
             attrs = log.group_attrs.get(f"cases/{case}", {})
             out.append({
-                "run": run, "seed": seed, "case": case,
+                "run": log, "seed": seed, "case": case,
                 "status": str(attrs.get("status", "unknown")),
                 "failed_step": int(attrs.get("failed_step", -1)),
                 "step_us": 1e6 * float(attrs.get("step_seconds", np.nan)),
@@ -56,8 +55,8 @@ def _records(runs):
 def _cases(runs):
     order = []
     for run in runs:
-        if run.log is not None:
-            order += [c for c in run.log.cases if c not in order]
+        if run.readable:
+            order += [c for c in run.cases if c not in order]
     return order
 
 
@@ -66,7 +65,7 @@ def comparable(runs, jobs=None):
     of the jobs table varies but the seed."""
     from .sweep_factors import varying_factors
 
-    readable = [r for r in runs if r.log is not None]
+    readable = [r for r in runs if r.readable]
     if not readable or len(_cases(readable)) < 2:
         return False
     return jobs is None or not varying_factors(jobs)
@@ -157,9 +156,8 @@ def traces_figure(runs, units):
     frame and its failure step marked."""
     from .figure_style import new_figure
 
-    readable = [r for r in runs if r.log is not None and r.log.cases]
-    run = min(readable, key=lambda r: (r.log.config.get("seed", 0), r.label))
-    log = run.log
+    readable = [r for r in runs if r.readable and r.cases]
+    log = min(readable, key=lambda r: (r.config.get("seed", 0), r.label))
     cases = log.cases
     ncols = min(3, len(cases))
     nrows = -(-len(cases) // ncols)

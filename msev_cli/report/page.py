@@ -200,7 +200,6 @@ def _run_id(label) -> str:
 
 
 def _run(run) -> str:
-    log = run.log
     status_class = "ok" if run.status == "complete" else "failed"
     head = (
         f'<details id="{_e(_run_id(run.label))}"><summary><code>{_e(run.label)}</code> '
@@ -209,14 +208,14 @@ def _run(run) -> str:
     parts = [head, f"<p>Log: <code>{_e(run.path)}</code></p>"]
     if run.error:
         parts.append(f'<p class="failed">Error: {_e(run.error)}</p>')
-    if log is not None:
-        overrides = log.attrs.get("overrides") or []
+    if run.readable:
+        overrides = run.attrs.get("overrides") or []
         if isinstance(overrides, str):
             overrides = [overrides]
         if overrides:
             parts.append(f"<p>Overrides: <code>{_e(' '.join(map(str, overrides)))}</code></p>")
-        parts.append(f"<p>msev {_e(log.attrs.get('msev_version', '?'))}</p>")
-        config = yaml.safe_dump(log.config, sort_keys=False, allow_unicode=True)
+        parts.append(f"<p>msev {_e(run.attrs.get('msev_version', '?'))}</p>")
+        config = yaml.safe_dump(run.config, sort_keys=False, allow_unicode=True)
         parts.append(f"<pre>{_e(config)}</pre>")
     parts.append("</details>")
     return "\n".join(parts)
@@ -230,7 +229,7 @@ def write_index(out_dir, root, runs, figures, skipped, tables) -> Path:
     out_dir : Path
     root : Path
         The report's PATH, shown in the heading.
-    runs : list of msev_cli.report.tables.Run
+    runs : list of msev_cli.log.RunLog
     figures : list of FigureEntry
     skipped : list of str
         One line per paper figure that no log could provide.

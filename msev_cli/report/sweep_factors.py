@@ -132,9 +132,9 @@ def factor_columns(runs) -> list[str]:
     (and ``disturbance`` whenever a config has that section)."""
     keys = set()
     for run in runs:
-        source = run.log.attrs.get("overrides") if run.log is not None else None
+        source = run.attrs.get("overrides") if run.readable else None
         keys.update(parse_overrides(source) if source is not None else _label_overrides(run.label))
-        if run.log is not None and "disturbance" in run.log.config:
+        if run.readable and "disturbance" in run.config:
             keys.add("disturbance")
     others = sorted(k for k in keys if k not in _ALWAYS)
     return [*_ALWAYS, *others]
@@ -166,7 +166,7 @@ def jobs_table(runs):
 
     Parameters
     ----------
-    runs : list of msev_cli.report.tables.Run
+    runs : list of msev_cli.log.RunLog
 
     Returns
     -------
@@ -180,14 +180,13 @@ def jobs_table(runs):
     """
     factors = factor_columns(runs)
     rows, orders = [], []
-    for run in runs:
-        row = {"run": run.label, "status": run.status, "error": run.error or ""}
-        if run.log is None:
-            given = _label_overrides(run.label)
+    for log in runs:
+        row = {"run": log.label, "status": log.status, "error": log.error or ""}
+        if not log.readable:
+            given = _label_overrides(log.label)
             row.update({k: _scalar(given[k]) if k in given else None for k in factors})
             rows.append(row)
             continue
-        log = run.log
         given = parse_overrides(log.attrs.get("overrides"))
         row.update({k: _factor_value(log.config, k, given.get(k)) for k in factors})
         orders.append(log.cases)

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 import textwrap
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +18,6 @@ from ..innovations import split_theta
 from .log_values import COUNTS, METRICS, case_metric_values, model_order
 
 __all__ = [
-    "Run",
     "case_table",
     "cases_table",
     "compact_legend",
@@ -29,32 +27,6 @@ __all__ = [
     "to_markdown",
     "write_table",
 ]
-
-
-@dataclass
-class Run:
-    """One log found by the report.
-
-    Attributes
-    ----------
-    label : str
-        The log's directory relative to the report's PATH (a sweep job's override directory).
-    path : Path
-        The ``log.h5`` file.
-    log : RunLog or None
-        The log, or None when it could not be read.
-    error : str or None
-        Why the log could not be read, or the ``error`` attribute of a failed run.
-    """
-
-    label: str
-    path: Path
-    log: object = None
-    error: str | None = None
-
-    @property
-    def status(self) -> str:
-        return "unreadable" if self.log is None else self.log.status
 
 
 def _last_finite(rows):
@@ -127,9 +99,10 @@ def cases_table(runs, per_run=None):
 
     Parameters
     ----------
-    runs : list of Run
+    runs : list of msev_cli.log.RunLog
+        The logs (:func:`msev_cli.report.load_runs`); those not readable are left out.
     per_run : dict, optional
-        Run label -> its :func:`case_table`, when the caller has them already.
+        Log label -> its :func:`case_table`, when the caller has them already.
 
     Returns
     -------
@@ -138,9 +111,9 @@ def cases_table(runs, per_run=None):
     """
     frames = []
     for run in runs:
-        if run.log is None or not run.log.cases:
+        if not run.readable or not run.cases:
             continue
-        table = per_run[run.label] if per_run else case_table(run.log)
+        table = per_run[run.label] if per_run else case_table(run)
         table = table.reset_index()
         table.insert(0, "run", run.label)
         frames.append(table)
