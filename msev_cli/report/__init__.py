@@ -44,7 +44,6 @@ __all__, __getattr__, __dir__ = lazy_namespace(
         "default_out": "build",
         "load_runs": "build",
         "report": "build",
-        "Run": "tables",
         "case_table": "tables",
     },
 )
