@@ -1,5 +1,9 @@
 """msev tune: the same budget for every case, the untuned default as the first trial, a finite
-penalty for a diverged seed, a stored study that resumes, and a preset that msev run takes."""
+penalty for a diverged seed, one stored study per experiment that resumes (and only for the same
+experiment), untuned and tuned values on the same seeds, a deterministic tuning with one worker, and
+a preset that msev run takes and that never replaces a shipped one."""
+
+import subprocess
 
 import numpy as np
 import optuna
@@ -88,7 +92,7 @@ def test_tuning_starts_from_the_default_improves_on_it_and_resumes(compose, tmp_
                   "controller.pid.kd=1e-4")  # a poor untuned default  # fmt: skip
     result = tune.tune("pid", cfg, trials=6, seeds=[0, 1], jobs=2, storage=storage)
     assert result["trials"] == 6
-    study = optuna.load_study(study_name="pid", storage=storage)
+    study = optuna.load_study(study_name=result["study"], storage=storage)
     first = min(study.trials, key=lambda t: t.number)
     assert first.user_attrs["default"] and first.params == pytest.approx(
         tune.default_params("pid", cfg)
@@ -102,14 +106,26 @@ def test_tuning_starts_from_the_default_improves_on_it_and_resumes(compose, tmp_
     assert again["trials"] == 6 and again["best"] == result["best"]
 
 
-def test_msev_tune_writes_a_preset_that_msev_run_takes(tmp_path, msev):
-    proc = msev("tune", "pid", *SMALL, "--trials", "3", "--seeds", "0", "--jobs", "1",
-                "--storage", "study.db", "--preset", "mine", "--preset-dir", "presets",
-                cwd=tmp_path)  # fmt: skip
+def test_msev_tune_writes_a_preset_that_msev_run_takes_over_a_file_only_with_force(
+    tmp_path, msev, compose
+):
+    args = ["tune", "pid", *SMALL, "--trials", "3", "--seeds", "0", "--jobs", "1",
+            "--storage", "study.db", "--preset", "mine", "--preset-dir", "presets"]  # fmt: skip
+    preset = tmp_path / "presets" / "controller" / "mine.yaml"
+    preset.parent.mkdir(parents=True)
+    preset.write_text("# mine, by hand\nW: 1.0\n")
+    proc = msev(*args, cwd=tmp_path)  # an existing file: refused, before any tuning
+    assert proc.returncode != 0 and preset.read_text() == "# mine, by hand\nW: 1.0\n"
+    assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    assert "--preset mine" in proc.stderr and str(preset.relative_to(tmp_path)) in proc.stderr
+    assert "--force" in proc.stderr and not (tmp_path / "study.db").exists()
+    proc = msev(*args, "--force", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert "untuned" in proc.stdout and "tuned" in proc.stdout
-    preset = tmp_path / "presets" / "controller" / "mine.yaml"
+    (line,) = proc.stdout.strip().splitlines()[:-1]  # one line per case, then the preset's
+    assert f"3 trials on seeds [0] of study {tune.study_name('pid', compose(*SMALL), [0])} " in line
     assert preset.is_file() and "case_overrides" in preset.read_text()
+    assert tune.written_by_tune(preset)
     run = msev("run", *SMALL, f"hydra.searchpath=[file://{tmp_path / 'presets'}]",
                "controller=mine", "cases=[pid]", "hydra.run.dir=out", cwd=tmp_path)  # fmt: skip
     assert run.returncode == 0, run.stderr
@@ -119,7 +135,137 @@ def test_msev_tune_writes_a_preset_that_msev_run_takes(tmp_path, msev):
 
 def test_bad_tune_arguments_are_one_line(tmp_path, msev):
     for args, text in ((["magic"], "unknown case 'magic'"), (["open_loop"], "nothing to tune"),
-                       (["pid", "--trials", "0"], "--trials 0")):  # fmt: skip
+                       (["pid", "--trials", "0"], "--trials 0"),
+                       (["pid", "--preset", "../config", "--trials", "1"],
+                        "--preset ../config: a preset is a plain name")):  # fmt: skip
         proc = msev("tune", *args, *SMALL, "--storage", "s.db", cwd=tmp_path)
         assert proc.returncode != 0 and text in proc.stderr, proc.stderr
         assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+
+
+# --------------------------------------------------------------------------------------------
+# issue 23 §1-2: a study per experiment, values on the same seeds, determinism, presets kept
+
+TINY = [a for a in SMALL if not a.startswith(("plant=", "samples="))] + ["samples=200"]
+
+
+def test_a_study_is_named_after_the_whole_experiment(compose):
+    cfg = compose("plant=armax", *TINY)
+    name = tune.study_name("pid", cfg, [0, 1])
+    assert name.startswith("pid-armax-") and len(name) == len("pid-armax-") + 12
+    same = {  # what a trial sets, or what changes no result: the same experiment
+        "seed": 7, "cases": ["pid"], "progress": True, "cache_dir": "elsewhere",
+        "controller": {**cfg["controller"], "du_max": 0.05, "pid": {"kp": 1.0, "ki": 0, "kd": 0},
+                       "case_overrides": {"pid": {"du_max": 0.2}, "gmv": {"du_max": 0.1}}},
+    }  # fmt: skip
+    for key, value in same.items():
+        assert tune.study_name("pid", {**cfg, key: value}, [0, 1]) == name, key
+    other = [  # another experiment: another study
+        tune.study_name("pid", cfg, [0, 2]),
+        tune.study_name("pid", cfg, [0]),
+        tune.study_name("gmv", cfg, [0, 1]),
+        tune.study_name("pid", compose("plant=armax", *TINY, "samples=300"), [0, 1]),
+        tune.study_name("pid", compose("plant=armax", *TINY, "model.order=3"), [0, 1]),
+        tune.study_name("pid", compose("plant=armax", *TINY, "controller.U=2"), [0, 1]),
+        tune.study_name("pid", compose("plant=armax_nmp", *TINY), [0, 1]),
+    ]
+    assert len({name, *other}) == len(other) + 1
+    assert other[-1].startswith("pid-armax_nmp-")
+    jsb = {**cfg, "plant": {**cfg["plant"], "name": "jsbsim", "preset": "c172x"}}
+    assert tune.study_name("pid", jsb, [0, 1]).startswith("pid-jsbsim-c172x-")
+
+
+def test_each_experiment_is_tuned_in_its_own_study_of_one_storage(compose, tmp_path):
+    """The issue's case: pid on one plant, then on another, with the same storage. The second must
+    be its own tuning, not the first's result again."""
+    storage = f"sqlite:///{tmp_path / 'tune.db'}"
+    results, cfgs = [], [compose("plant=armax", *TINY), compose("plant=armax_nmp", *TINY)]
+    for cfg in cfgs:
+        results.append(tune.tune("pid", cfg, trials=2, seeds=[0], jobs=1, storage=storage))
+    for cfg, result in zip(cfgs, results, strict=True):
+        untuned = tune.evaluate("pid", cfg, tune.default_params("pid", cfg), seeds=[0])
+        assert result["default"] == pytest.approx(untuned[0], rel=1e-12)
+        assert result["trials"] == 2 and result["best"] <= result["default"]
+    assert results[0]["default"] != results[1]["default"]
+    names = [r["study"] for r in results]
+    assert names[0] != names[1] and set(optuna.get_all_study_names(storage)) == set(names)
+    # the first experiment again: its own study, resumed (nothing left to do)
+    again = tune.tune("pid", cfgs[0], trials=2, seeds=[0], jobs=1, storage=storage)
+    assert again["study"] == names[0] and again["best"] == results[0]["best"]
+
+
+def test_untuned_and_tuned_values_are_means_over_the_same_seeds(compose, tmp_path):
+    storage = f"sqlite:///{tmp_path / 'tune.db'}"
+    cfg = compose("plant=armax", *TINY)
+    tune.tune("pid", cfg, trials=2, seeds=[0], jobs=1, storage=storage)
+    result = tune.tune("pid", cfg, trials=3, seeds=[0, 1], jobs=1, storage=storage)
+    untuned = tune.evaluate("pid", cfg, tune.default_params("pid", cfg), seeds=[0, 1])
+    assert result["default"] == pytest.approx(np.mean(untuned), rel=1e-12)
+    tuned = tune.evaluate("pid", cfg, result["params"], seeds=[0, 1])
+    assert result["best"] == pytest.approx(np.mean(tuned), rel=1e-12)
+    assert result["trials"] == 3  # every trial counted is on seeds 0, 1
+    study = optuna.load_study(study_name=result["study"], storage=storage)
+    assert [t.user_attrs["seeds"] for t in study.trials] == [[0, 1]] * 3
+    # a resumed study whose untuned settings changed gets their trial: still the same seeds
+    changed = compose("plant=armax", *TINY, "controller.pid.kp=0.02")
+    assert tune.study_name("pid", changed, [0, 1]) == result["study"]
+    again = tune.tune("pid", changed, trials=3, seeds=[0, 1], jobs=1, storage=storage)
+    untuned = tune.evaluate("pid", changed, tune.default_params("pid", changed), seeds=[0, 1])
+    assert again["default"] == pytest.approx(np.mean(untuned), rel=1e-12)
+    assert again["trials"] == 4 and again["best"] <= min(again["default"], result["best"])
+
+
+def test_one_worker_tunes_deterministically_and_a_resumed_tuning_asks_the_same(compose, tmp_path):
+    cfg = compose("plant=armax", *TINY)
+
+    def trials(db):
+        (name,) = optuna.get_all_study_names(f"sqlite:///{tmp_path / db}")
+        study = optuna.load_study(study_name=name, storage=f"sqlite:///{tmp_path / db}")
+        return [(t.params, t.value) for t in sorted(study.trials, key=lambda t: t.number)]
+
+    for db in ("a.db", "b.db"):
+        tune.tune("pid", cfg, trials=4, seeds=[0], jobs=1, storage=f"sqlite:///{tmp_path / db}")
+    assert trials("a.db") == trials("b.db") and len(trials("a.db")) == 4
+    assert len({tuple(p.values()) for p, _ in trials("a.db")}) == 4  # no trial asked twice
+    # stopped after 2 trials and run again: the same 4 trials as one tuning that ran through
+    for n in (2, 4):
+        tune.tune("pid", cfg, trials=n, seeds=[0], jobs=1, storage=f"sqlite:///{tmp_path / 'c.db'}")
+    assert trials("c.db") == trials("a.db")
+
+
+def _shipped_presets(repo_root):
+    """The controller presets of the repository (tracked by git): the shipped ones."""
+    try:
+        out = subprocess.run(["git", "ls-files", "conf/controller/*.yaml"], cwd=repo_root,
+                             capture_output=True, text=True, check=True).stdout  # fmt: skip
+    except (OSError, subprocess.CalledProcessError):
+        pytest.skip("not a git checkout: the shipped presets are not known")
+    folder = repo_root / "conf" / "controller"
+    return sorted(p for p in (repo_root / line for line in out.split()) if p.parent == folder)
+
+
+def test_a_shipped_preset_is_never_overwritten(tmp_path, repo_root, msev, capsys):
+    from msev_cli.cli import main
+
+    shipped = _shipped_presets(repo_root)
+    assert {"aerosonde", "armax", "jsbsim", "paper", "aerosonde_grid"} <= {p.stem for p in shipped}
+    texts = {p: p.read_bytes() for p in shipped}
+    storage = tmp_path / "s.db"
+    for path in shipped:
+        code = main(["tune", "pid", "plant=armax", *TINY, "--trials", "1", "--jobs", "1",
+                     "--storage", str(storage), "--preset", path.stem, "--force"])  # fmt: skip
+        err = capsys.readouterr().err
+        assert code != 0 and len(err.strip().splitlines()) == 1, err
+        assert f"--preset {path.stem}:" in err and f"controller/{path.stem}.yaml" in err, err
+        assert "shipped" in err
+    assert not storage.exists()  # refused before any tuning
+    assert {p: p.read_bytes() for p in shipped} == texts
+    for path in shipped:  # the rule that tells them: msev tune wrote none of them
+        assert not tune.written_by_tune(path), path
+    # the issue's command, as a process: the default preset stays as shipped
+    default = repo_root / "conf" / "controller" / "aerosonde.yaml"
+    proc = msev("tune", "pid", *SMALL, "--trials", "1", "--storage", "s.db", "--preset",
+                "aerosonde", "--force", cwd=tmp_path)  # fmt: skip
+    assert proc.returncode != 0 and "--preset aerosonde:" in proc.stderr, proc.stderr
+    assert "aerosonde.yaml is a shipped preset" in proc.stderr
+    assert default.read_bytes() == texts[default]

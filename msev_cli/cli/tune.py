@@ -35,7 +35,8 @@ def tune_parser():
             "every case: TRIALS trials (the untuned default first) on the same training SEEDS, "
             "each trial's objective the mean RMS tracking error over them (a diverged seed "
             "counts as max_error). Trials run in parallel; the studies are stored in SQLite "
-            "(--storage), so a stopped tuning resumes when run again. KEY=VALUE overrides set the "
+            "(--storage), one per experiment (case, plant, configuration, seeds), so a stopped "
+            "tuning resumes when the same experiment is run again. KEY=VALUE overrides set the "
             "experiment, as for msev run. See docs/tuning.md."
         ),
         epilog=(
@@ -56,16 +57,46 @@ def tune_parser():
                         help="SQLite file of the studies (default runs/tune/tune.db)")  # fmt: skip
     parser.add_argument("--preset", metavar="NAME",
                         help="write the tuned weights as the controller preset NAME "
-                        "(conf/controller/NAME.yaml), for msev run controller=NAME")  # fmt: skip
+                        "(conf/controller/NAME.yaml), for msev run controller=NAME; a shipped "
+                        "preset is never overwritten")  # fmt: skip
     parser.add_argument("--preset-dir", metavar="DIR", type=Path,
                         help="write the preset into DIR/controller/ instead, for msev run "
                         "hydra.searchpath=[file://DIR] controller=NAME")  # fmt: skip
+    parser.add_argument("--force", action="store_true",
+                        help="overwrite an existing preset NAME (never a shipped one)")  # fmt: skip
     return parser
 
 
-def cmd_tune(args):
+def _preset_path(opts):
+    """Where ``--preset NAME`` writes, checked before any tuning: a MsevError when NAME is not a
+    plain file name, when the file exists and ``--force`` is not given, or when it is a shipped
+    preset. Shipped: a file of the package's own ``controller`` folder that msev tune did not write
+    (:func:`msev_cli.tune.written_by_tune`: no list to keep; one written by hand there counts as
+    shipped too); in a ``--preset-dir``, no file is shipped."""
     import os
+    import re
 
+    from ..tune import written_by_tune
+
+    name = opts.preset
+    if not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_-]*", name):
+        raise MsevError(f"--preset {name}: a preset is a plain name (letters, digits, _ and -)")
+    package = Path(str(files(CONFIG_MODULE))) / "controller"
+    folder = package if opts.preset_dir is None else opts.preset_dir / "controller"
+    path = folder / f"{name}.yaml"
+    if path.exists():
+        if path.resolve().parent == package.resolve() and not written_by_tune(path):
+            raise MsevError(f"--preset {name}: {path} is a shipped preset, never overwritten; "
+                            "choose another NAME")  # fmt: skip
+        if not opts.force:
+            raise MsevError(f"--preset {name}: {path} exists; give --force to overwrite it")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not os.access(path.parent, os.W_OK):
+        raise MsevError(f"{path.parent}: not writable; give --preset-dir DIR")
+    return path
+
+
+def cmd_tune(args):
     from ..controllers import case_names
     from ..schema import validate
     from ..tune import tune
@@ -81,13 +112,7 @@ def cmd_tune(args):
     if opts.trials < 1:
         raise MsevError(f"--trials {opts.trials}: must be >= 1")
     config = validate(compose_config(overrides))
-    preset_path = None
-    if opts.preset:
-        folder = Path(str(files(CONFIG_MODULE))) if opts.preset_dir is None else opts.preset_dir
-        preset_path = folder / "controller" / f"{opts.preset}.yaml"
-        preset_path.parent.mkdir(parents=True, exist_ok=True)
-        if not os.access(preset_path.parent, os.W_OK):
-            raise MsevError(f"{preset_path.parent}: not writable; give --preset-dir DIR")
+    preset_path = _preset_path(opts) if opts.preset else None
     storage = Path(opts.storage)
     storage.parent.mkdir(parents=True, exist_ok=True)
     from ..parallel import cores
@@ -99,17 +124,20 @@ def cmd_tune(args):
                       storage=f"sqlite:///{storage}", progress=sys.stderr.isatty())  # fmt: skip
         results.append(result)
         gain = 100.0 * (1.0 - result["best"] / result["default"])
-        print(f"{name:>10}: {result['trials']} trials, mean RMS tracking error "
-              f"{result['default']:.4g} untuned -> {result['best']:.4g} tuned "
-              f"({gain:+.1f} %); {result['overrides']}")  # fmt: skip
+        print(f"{name:>10}: {result['trials']} trials on seeds {result['seeds']} of study "
+              f"{result['study']} in {storage}, mean RMS tracking error "
+              f"{result['default']:.4g} untuned -> {result['best']:.4g} tuned ({gain:+.1f} %); "
+              f"{result['overrides']}")  # fmt: skip
     if preset_path is not None:
+        from ..cache import atomic_write_text
         from ..tune import preset_text
 
         base = {k: v for k, v in compose_config(overrides)["controller"].items()}
         header = (f"Tuned by: msev tune {' '.join(args)}\n"
                   f"Budget per case: {opts.trials} trials, training seeds {opts.seeds}; see "
-                  "docs/tuning.md.")  # fmt: skip
-        preset_path.write_text(preset_text(base, results, header), encoding="utf-8")
+                  "docs/tuning.md.\n"
+                  f"Studies in {storage}: {', '.join(r['study'] for r in results)}")  # fmt: skip
+        atomic_write_text(preset_path, preset_text(base, results, header))
         use = f"controller={opts.preset}"
         if opts.preset_dir is not None:
             use = f"hydra.searchpath=[file://{opts.preset_dir.resolve()}] {use}"
