@@ -2,7 +2,14 @@
 
 
 class MsevError(Exception):
-    """Base class of the errors that the CLI reports as one line and a non-zero exit."""
+    """Base class of the errors that the CLI reports as one line and a non-zero exit.
+
+    ``exit_code`` is the command's exit status: 1 for a failure of the work itself, 2 for input
+    refused before any work (:class:`ConfigError`, :class:`UsageError`), as argparse and Hydra
+    use 2 for a bad command line.
+    """
+
+    exit_code = 1
 
 
 class ConfigError(MsevError, ValueError):
@@ -18,6 +25,8 @@ class ConfigError(MsevError, ValueError):
         What the value must satisfy, for example ``"must be an integer >= 1"``.
     """
 
+    exit_code = 2
+
     def __init__(self, key, value, rule):
         self.key, self.value, self.rule = key, value, rule
         super().__init__(f"invalid config: {key}={value!r}: {rule}")
@@ -25,6 +34,14 @@ class ConfigError(MsevError, ValueError):
     def __reduce__(self):
         # picklable, so that a worker process can send it back (a parallel msev tune's trial)
         return type(self), (self.key, self.value, self.rule)
+
+
+class UsageError(MsevError):
+    """A command line refused before any work: a bad argument of ``msev tune`` or ``msev report``,
+    or an override that Hydra could not compose. The message is the whole line (after ``msev:``);
+    the exit status is 2."""
+
+    exit_code = 2
 
 
 class LogError(MsevError):

@@ -14,7 +14,9 @@ before any simulation work starts. Each section is validated once, by its owner:
 
 The result is what the simulation and the log use; the constructors downstream trust it.
 Last, :func:`msev_cli.memory.check` refuses a run that would need more than half the memory
-available. Validation loads neither numba nor SciPy.
+available, and for a kind with the nominal search of eq. (31),
+:func:`msev_cli.nominal.settings.check_horizon` a horizon longer than the run or a search that
+would take more than half an hour. Validation loads neither numba nor SciPy.
 """
 
 from __future__ import annotations
@@ -24,10 +26,27 @@ from collections.abc import Mapping, Sequence
 
 from . import controllers, memory
 from .errors import ConfigError
+from .nominal.settings import check_horizon
 from .plant import KINDS, kind_module
-from .validators import as_bool, as_choice, as_float, as_float_list, as_int, as_mapping
+from .validators import (
+    as_bool,
+    as_choice,
+    as_float,
+    as_float_list,
+    as_int,
+    as_mapping,
+    unknown_key_rule,
+)
 
-__all__ = ["KEYS", "RESIDUALS", "check_keys", "is_hydra_key", "top_level_keys", "validate"]
+__all__ = [
+    "ADDABLE",
+    "KEYS",
+    "RESIDUALS",
+    "check_keys",
+    "is_hydra_key",
+    "top_level_keys",
+    "validate",
+]
 
 #: The run-level keys (sections included) that every run has; a plant kind adds its own
 #: sections (``SECTIONS`` of its module). ``paper`` belongs to ``+experiment=paper``.
@@ -51,6 +70,12 @@ MONTECARLO_OFF = {"seeds": 0, "jobs": -1}
 
 RESIDUALS = ("posterior", "prior")
 
+#: Sections whose entries a configuration may add although the defaults do not hold them, each
+#: with Hydra's ``+`` prefix (``+controller.case_overrides.fixed.U=100`` where the preset has no
+#: entry for ``fixed``): the CLI suggests the prefix for a key under one of them when the
+#: configuration with it added is valid.
+ADDABLE = ("controller.case_overrides", "plant.presets")
+
 
 def top_level_keys():
     """Every top-level key a configuration may hold: the run's and every plant kind's sections."""
@@ -65,16 +90,18 @@ def is_hydra_key(key: str) -> bool:
 
 
 def check_keys(cfg: Mapping) -> None:
-    """Raise ConfigError for a key that no part of msev reads (a typo, or a stray ``+key=``)."""
-    rule = "unknown key (msev run --help lists the keys)"
+    """Raise ConfigError for a key that no part of msev reads (a typo, or a stray ``+key=``),
+    naming the closest known keys of its section."""
+    known = top_level_keys()
     for key in cfg:
-        if key not in top_level_keys():
-            raise ConfigError(str(key), cfg[key], rule)
+        if key not in known:
+            raise ConfigError(str(key), cfg[key], unknown_key_rule(key, known))
     for section, allowed in KEYS.items():
         node = cfg.get(section)
         if isinstance(node, Mapping):
             for key in node:
                 if key not in allowed:
+                    rule = unknown_key_rule(key, allowed, prefix=f"{section}.")
                     raise ConfigError(f"{section}.{key}", node[key], rule)
 
 
@@ -164,4 +191,7 @@ def validate(cfg: Mapping) -> dict:
     out["samples"] = as_int("samples", samples, minimum=1)
     out.update(kind.validate({**out, "plant": plant}))
     memory.check(out)  # a run too big for this machine stops here, before any work
+    if "nominal" in kind.SECTIONS:  # the kind searches the nominal control of eq. (31)
+        given = cfg.get("samples") is not None
+        check_horizon(out, "samples" if given else "the trajectory's samples")
     return out

@@ -6,11 +6,13 @@ returns the value normalised (a float, an int, a list of floats) or raises
 leaf: it imports nothing of msev but the exceptions of :mod:`msev_cli.errors`, which import
 nothing at all, so any module may use it without an import cycle.
 
-There is one finite-number check, :func:`as_finite`; the others are built on it.
+There is one finite-number check, :func:`as_finite`; the others are built on it. An unknown key's
+rule names the closest known ones (:func:`unknown_key_rule`, :func:`did_you_mean`).
 """
 
 from __future__ import annotations
 
+import difflib
 import math
 import numbers
 from collections.abc import Mapping, Sequence
@@ -25,9 +27,14 @@ __all__ = [
     "as_float_list",
     "as_int",
     "as_mapping",
+    "did_you_mean",
     "is_number",
     "range_text",
+    "unknown_key_rule",
 ]
+
+#: Where the keys are listed, for the rule of an unknown key.
+KEYS_HELP = "msev run --help lists the keys"
 
 
 def is_number(value) -> bool:
@@ -118,3 +125,22 @@ def as_mapping(key, value):
     if not isinstance(value, Mapping):
         raise ConfigError(key, value, "must be a config group (mapping)")
     return dict(value)
+
+
+def did_you_mean(name, known, prefix="", suffix=""):
+    """``"did you mean horizon?"``: the entries of ``known`` closest to ``name`` (difflib's
+    ratio >= 0.6, at most three, best first), each between ``prefix`` and ``suffix``; ``""``
+    when none is close."""
+    words = sorted({str(k) for k in known} - {str(name)})
+    matches = difflib.get_close_matches(str(name), words, n=3, cutoff=0.6)
+    if not matches:
+        return ""
+    return f"did you mean {' or '.join(prefix + m + suffix for m in matches)}?"
+
+
+def unknown_key_rule(name, known, prefix=""):
+    """The rule of the unknown key ``name`` of a section whose keys are ``known``: ``"unknown key;
+    did you mean order? (msev run --help lists the keys)"``, the suggestion only when one is
+    close (:func:`did_you_mean`, each suggestion after ``prefix``)."""
+    hint = did_you_mean(name, known, prefix)
+    return f"unknown key{'; ' + hint if hint else ''} ({KEYS_HELP})"

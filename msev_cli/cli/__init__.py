@@ -23,6 +23,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 from .. import __version__  # noqa: E402 - after the BLAS thread settings
 from ..errors import MsevError  # noqa: E402
+from ..validators import did_you_mean  # noqa: E402
 from .compose import compose_config  # noqa: E402
 from .report import cmd_report  # noqa: E402
 from .run import cmd_rerun, cmd_run, fail  # noqa: E402
@@ -80,11 +81,13 @@ def main(argv=None):
     command, rest = argv[0], argv[1:]
     commands = {"run": cmd_run, "report": cmd_report, "rerun": cmd_rerun, "tune": cmd_tune}
     if command not in commands:
-        return fail(f"unknown command {command!r}; commands: {', '.join(commands)} (msev --help)")
+        hint = did_you_mean(command, commands)
+        return fail(f"unknown command {command!r}; commands: {', '.join(commands)}"
+                    f"{'; ' + hint if hint else ''} (msev --help)")  # fmt: skip
     try:
         return commands[command](rest)
-    except MsevError as exc:
-        return fail(str(exc), code=1)
+    except MsevError as exc:  # one line; 2 for input refused before any work, else 1
+        return fail(str(exc), code=exc.exit_code)
     except KeyboardInterrupt:
         return fail("interrupted", code=130)
 

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import argparse
 
+from .compose import ArgumentParser
+
 __all__ = ["cmd_report", "report_parser"]
 
 
 def report_parser():
-    parser = argparse.ArgumentParser(
+    parser = ArgumentParser(
         prog="msev report",
         description=(
             "Turn msev logs into the paper's figures 3-17, tables (CSV, Markdown, LaTeX), sweep "
@@ -40,11 +42,28 @@ def report_parser():
     return parser
 
 
+def _formats(text):
+    """``--format``'s value checked before any log is read: one line naming it, and the closest
+    format, otherwise (``--format pgn: must be one or more of png, pdf, svg; did you mean png?``)."""
+    from ..errors import MsevError, UsageError
+    from ..report.build import FORMATS, check_formats
+    from ..validators import did_you_mean
+
+    try:
+        return check_formats(text)
+    except MsevError:
+        wrong = [f for f in text.split(",") if f.strip().lower().lstrip(".") not in FORMATS]
+        hint = did_you_mean(wrong[0].strip().lower(), FORMATS) if wrong else ""
+        rule = f"must be one or more of {', '.join(FORMATS)}{'; ' + hint if hint else ''}"
+        raise UsageError(f"invalid argument: --format {text}: {rule}") from None
+
+
 def cmd_report(args):
     from ..report import report
 
     opts = report_parser().parse_args(args)
-    return report(opts.path, out=opts.out, formats=opts.format, titles=opts.titles)
+    formats = _formats(opts.format)
+    return report(opts.path, out=opts.out, formats=formats, titles=opts.titles)
 
 
 # --------------------------------------------------------------------------------------------

@@ -7,8 +7,9 @@ import sys
 from importlib.resources import files
 from pathlib import Path
 
-from ..errors import MsevError
-from .compose import CONFIG_MODULE, compose_config
+from ..errors import MsevError, UsageError
+from ..validators import did_you_mean
+from .compose import CONFIG_MODULE, ArgumentParser, checked_config, compose_config
 
 __all__ = ["cmd_tune", "tune_parser"]
 
@@ -19,6 +20,11 @@ def _seeds(text):
     try:
         for part in text.split(","):
             first, _, last = part.partition("-")
+            if last and int(first) > int(last):
+                raise argparse.ArgumentTypeError(
+                    f"{text!r}: the range {part} is reversed ({int(first)} > {int(last)}), so it "
+                    f"holds no seed; write {int(last)}-{int(first)}"
+                )
             out += list(range(int(first), int(last) + 1)) if last else [int(first)]
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r}: use 0-4 or 0,3,7") from None
@@ -28,7 +34,7 @@ def _seeds(text):
 
 
 def tune_parser():
-    parser = argparse.ArgumentParser(
+    parser = ArgumentParser(
         prog="msev tune",
         description=(
             "Tune the weights of each CASE with Optuna's TPE sampler, with the same budget for "
@@ -67,20 +73,21 @@ def cmd_tune(args):
     import os
 
     from ..controllers import case_names
-    from ..schema import validate
     from ..tune import tune
 
     opts = tune_parser().parse_intermixed_args(args)
     cases = [a for a in opts.args if "=" not in a]
     overrides = [a for a in opts.args if "=" in a]
     if not cases:
-        raise MsevError("name at least one case to tune")
+        raise UsageError("tune: name at least one case to tune (msev tune --help)")
     for name in cases:
         if name not in case_names():
-            raise MsevError(f"unknown case {name!r}; cases: {', '.join(case_names())}")
+            hint = did_you_mean(name, case_names())
+            raise UsageError(f"unknown case {name!r}; cases: {', '.join(case_names())}"
+                             f"{'; ' + hint if hint else ''}")  # fmt: skip
     if opts.trials < 1:
-        raise MsevError(f"--trials {opts.trials}: must be >= 1")
-    config = validate(compose_config(overrides))
+        raise UsageError(f"invalid argument: --trials {opts.trials}: must be >= 1")
+    config = checked_config(overrides)  # as msev run checks them: one line, exit status 2
     preset_path = None
     if opts.preset:
         folder = Path(str(files(CONFIG_MODULE))) if opts.preset_dir is None else opts.preset_dir

@@ -5,16 +5,32 @@ The section is validated once, by the run schema (through
 :func:`msev_cli.plant.aircraft.nominal.compute_nominal` for plain arguments; the search, the cache key and
 the cache trust the dict :func:`validate` returns. This module loads neither numba nor SciPy, so
 that validating a configuration (before every job of a sweep) stays cheap.
+
+The horizon N is bounded twice (:func:`check_horizon`, which the run schema calls): by the run's
+length, N <= K (:func:`validate_run`), and by the search's cost, which a run states before any
+work as :func:`msev_cli.memory.check` states its memory (:func:`search_seconds`,
+:data:`MAX_SEARCH_SECONDS`).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
 from ..errors import ConfigError
-from ..validators import as_finite, as_int
+from ..validators import as_finite, as_int, unknown_key_rule
 
-__all__ = ["DEFAULTS", "METHODS", "validate", "validate_run"]
+__all__ = [
+    "DEFAULTS",
+    "EVALUATIONS",
+    "MAX_SEARCH_SECONDS",
+    "METHODS",
+    "STEP_SECONDS",
+    "check_horizon",
+    "search_seconds",
+    "validate",
+    "validate_run",
+]
 
 #: The optimisers: bounded scalar methods (Brent; a bounded secant) and the paper's Nelder–Mead.
 METHODS = ("bounded", "secant", "nelder-mead")
@@ -59,7 +75,8 @@ def validate(section):
         raise ConfigError("nominal", section, "must be a mapping")
     for key in section:
         if key not in DEFAULTS:
-            raise ConfigError(f"nominal.{key}", section[key], "unknown key")
+            rule = unknown_key_rule(key, DEFAULTS, prefix="nominal.")
+            raise ConfigError(f"nominal.{key}", section[key], rule)
     cfg = {**DEFAULTS, **dict(section)}
     if cfg["method"] not in METHODS:
         raise ConfigError("nominal.method", cfg["method"], f"must be one of {list(METHODS)}")
@@ -89,10 +106,22 @@ def validate(section):
     return out
 
 
-def validate_run(T, samples, horizon):
+def validate_run(T, samples, horizon, samples_key="samples"):
     """Check the run-level arguments of the search of eq. (31): the sampling period ``T > 0``
-    (s), the number of samples K >= 1 and the horizon N >= 1 (keys ``T``, ``samples``,
+    (s), the number of samples K >= 1 and the horizon 1 <= N <= K (keys ``T``, ``samples``,
     ``horizon``).
+
+    Why N <= K: the search at sample k holds δE over the samples k … k+N−1 and compares Z with
+    Z_nom at (k+N)T. With N > K even the first sample's prediction ends after the run's last
+    sample: no sample of the run is ever the one aimed at, and every prediction flies the plant
+    past the end of the run (``horizon=100000`` on the 1200 samples of ``trajectory=paper`` asks
+    each of its ~7200 predictions for 14 hours of flight).
+
+    Parameters
+    ----------
+    samples_key : str
+        How the message names K: ``"samples"``, or where K came from (``"samples (the
+        trajectory's)"`` when the run's ``samples`` is null).
 
     Returns
     -------
@@ -102,4 +131,90 @@ def validate_run(T, samples, horizon):
     T = as_finite("T", T, "must be a finite number > 0 (s)")
     if T <= 0.0:
         raise ConfigError("T", T, "must be a finite number > 0 (s)")
-    return T, as_int("samples", samples, 1), as_int("horizon", horizon, 1)
+    K, N = as_int("samples", samples, 1), as_int("horizon", horizon, 1)
+    if N > K:
+        raise ConfigError(
+            "horizon", N,
+            f"must be <= {samples_key} = {K}: the prediction of eq. (31) from sample k ends at "
+            "sample k + horizon, so a longer horizon ends every prediction after the run's end",
+        )  # fmt: skip
+    return T, K, N
+
+
+#: Cost evaluations per sample of each optimiser (each an N-sample prediction), as measured on
+#: the 1200 samples of ``trajectory=paper`` (docs/benchmarks.md, "Nominal control": bounded 6.0,
+#: secant 2.29-2.35, Nelder-Mead 22.0; bounded needs up to 9 at long horizons, 28 at N = 1).
+EVALUATIONS = {"bounded": 6.0, "secant": 2.3, "nelder-mead": 22.0}
+
+#: Per plant kind with a nominal search: ``(seconds per step of the plant's integrator in a
+#: prediction, seconds of overhead per prediction)``, measured on the 2-core development machine
+#: (docs/benchmarks.md). The Aerosonde: a DOP853 step, 43-65 µs for the 5 steps of a 0.5 s
+#: sample, about 9 µs a step (40-56 µs a predicted sample, measured again at N = 4 to 400; the
+#: estimate of the default search, 1.35 s, against 1.43-1.60 s measured). JSBSim: a step of
+#: 1/120 s, 27-40 µs, and per prediction 12 ms more, the fork and what the whole cold search
+#: (N = 4, 1200 samples, 2.23 predictions a sample: 55.8 s) spends beyond its steps.
+STEP_SECONDS = {"aircraft": (9e-6, 0.0), "jsbsim": (32e-6, 12e-3)}
+
+#: The longest nominal search that a run may plan, in seconds of the development machine
+#: (:func:`search_seconds`). The shipped runs take at most a few minutes (JSBSim at N = 20: about
+#: 2 min; the Aerosonde at N = 20: 7 s); a search beyond half an hour is a typo or a horizon far
+#: beyond the trajectory's features, and runs without a line of output when stderr is not a
+#: terminal. The search runs once per configuration and is cached.
+MAX_SEARCH_SECONDS = 1800.0
+
+
+def prediction_steps(config) -> int | None:
+    """Steps of the plant's integrator per sample of the search's prediction, for a validated
+    ``config`` (``nominal.n_sub``, or ceil(T / ``plant.dt_sub``) on the aircraft; T x
+    ``plant.rate`` on JSBSim); None for a kind without a measured cost (:data:`STEP_SECONDS`)."""
+    plant, T = config["plant"], float(config["T"])
+    kind = plant.get("kind")
+    if kind == "jsbsim":
+        return max(1, round(T * float(plant["rate"])))
+    if kind == "aircraft":
+        n_sub = config["nominal"].get("n_sub")
+        return int(n_sub) if n_sub else max(1, math.ceil(T / float(plant["dt_sub"]) - 1e-9))
+    return None
+
+
+def search_seconds(config) -> float | None:
+    """Estimated seconds of the nominal search of a validated ``config``: K samples, each
+    :data:`EVALUATIONS` predictions of N samples of :func:`prediction_steps` steps each, plus the
+    one-sample advance, at :data:`STEP_SECONDS` (None for a kind without a measured cost)."""
+    steps = prediction_steps(config)
+    kind = config["plant"].get("kind")
+    if steps is None or kind not in STEP_SECONDS:
+        return None
+    step, per_prediction = STEP_SECONDS[kind]
+    K, N = int(config["samples"]), int(config["horizon"])
+    evaluations = EVALUATIONS[config["nominal"]["method"]]
+    return K * (evaluations * (N * steps * step + per_prediction) + steps * step)
+
+
+def _duration(seconds):
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    if seconds < 2 * 86400:
+        return f"{seconds / 3600:.1f} h"
+    return f"{seconds / 86400:.0f} days"
+
+
+def check_horizon(config, samples_key="samples") -> None:
+    """Raise ConfigError naming ``horizon`` when a validated ``config`` of a kind with the
+    nominal search has N > K (:func:`validate_run`), or when the search would take more than
+    :data:`MAX_SEARCH_SECONDS` (:func:`search_seconds`)."""
+    validate_run(config["T"], config["samples"], config["horizon"], samples_key)
+    seconds = search_seconds(config)
+    if seconds is None or seconds <= MAX_SEARCH_SECONDS:
+        return
+    K, N, method = config["samples"], config["horizon"], config["nominal"]["method"]
+    step = STEP_SECONDS[config["plant"]["kind"]][0]
+    raise ConfigError(
+        "horizon", N,
+        f"the nominal search would take about {_duration(seconds)} (samples={K} x horizon={N} x "
+        f"{prediction_steps(config)} plant steps x ~{EVALUATIONS[method]:g} evaluations of "
+        f"nominal.method={method}, ~{step * 1e6:.0f} µs a step), more than the bound of "
+        f"{_duration(MAX_SEARCH_SECONDS)}; use a smaller horizon or fewer samples",
+    )  # fmt: skip
