@@ -1,7 +1,7 @@
 """The loop-plant protocol: what the closed loop of Fig. 1 needs from a plant.
 
 A plant kind (``plant.kind`` in the configuration) is a module of this package, listed in
-:data:`msev_cli.plant.KINDS`, with five module-level names:
+:data:`msev_cli.plant.KINDS`, with these module-level names:
 
 ``SECTIONS``
     The top-level configuration sections that the kind reads besides ``plant`` and ``truth``
@@ -16,6 +16,10 @@ A plant kind (``plant.kind`` in the configuration) is a module of this package, 
     ``(per_case, per_run)``: the float64 values per sample that the kind keeps for each case
     (its arrays and the random streams) and for the whole run (the nominal control, the
     linearisation), for the memory estimate of :func:`msev_cli.memory.estimate`.
+``prediction_cost(config) -> (steps, step_seconds, prediction_seconds)``
+    Only for a kind that searches the nominal control (``"nominal"`` in ``SECTIONS``): the cost
+    of its prediction, which bounds ``horizon`` before any work
+    (:func:`msev_cli.nominal.settings.check_horizon`).
 ``build(config, progress=False) -> LoopPlant``
     The loop plant of a validated configuration: the *true* plant that the loop flies, with
     everything the run needs from the *model* (the nominal control, the prior).

@@ -39,6 +39,7 @@ __all__ = [
     "build",
     "default_samples",
     "from_config",
+    "prediction_cost",
     "prepare",
     "true_aircraft_section",
     "validate",
@@ -73,6 +74,26 @@ def validate(cfg: Mapping) -> dict:
     )
     out["mismatch"] = mismatch
     return out
+
+
+#: The cost of the nominal search's prediction (:func:`prediction_cost`): seconds per DOP853
+#: step (43-65 µs for the 5 steps of a 0.5 s sample, about 9 µs a step, measured at N = 4 to 400
+#: on the 2-core development machine; the default search estimated at 1.35 s against 1.43-1.60
+#: s measured, docs/benchmarks.md) and none per prediction beyond its steps.
+PREDICTION_SECONDS = (9e-6, 0.0)
+
+
+def prediction_cost(config):
+    """``(steps, step_seconds, prediction_seconds)`` of the nominal search's prediction for a
+    validated ``config`` (:func:`msev_cli.nominal.settings.search_seconds`): ``nominal.n_sub``
+    steps a sample, or ceil(T / ``plant.dt_sub``)."""
+    import math
+
+    n_sub = config["nominal"].get("n_sub")
+    steps = (
+        int(n_sub) if n_sub else max(1, math.ceil(config["T"] / config["plant"]["dt_sub"] - 1e-9))
+    )
+    return (steps, *PREDICTION_SECONDS)
 
 
 def default_samples(cfg: Mapping):

@@ -37,7 +37,7 @@ from ..presets import truth_section
 from .config import resolve_preset, validate_mismatch
 from .config import validate_plant as _validate_section
 
-__all__ = ["JSBSimLoopPlant", "SAMPLE_FLOATS", "SECTIONS", "build", "default_samples", "from_config",
+__all__ = ["JSBSimLoopPlant", "SAMPLE_FLOATS", "SECTIONS", "build", "default_samples", "from_config", "prediction_cost",
            "trajectory_section", "validate", "validate_plant"]  # fmt: skip
 
 
@@ -84,6 +84,20 @@ def validate(cfg: Mapping) -> dict:
     out.update(validate_stages(cfg, trajectory_section(cfg), nominal))
     out["mismatch"] = validate_mismatch(cfg.get("mismatch"))
     return out
+
+
+#: The cost of the nominal search's prediction (:func:`prediction_cost`): seconds per JSBSim
+#: step of 1/120 s (27-40 µs) and per prediction 12 ms more, the fork and what the whole cold
+#: search (N = 4, 1200 samples, 2.23 predictions a sample: 55.8 s, docs/benchmarks.md) spends
+#: beyond its steps.
+PREDICTION_SECONDS = (32e-6, 12e-3)
+
+
+def prediction_cost(config):
+    """``(steps, step_seconds, prediction_seconds)`` of the nominal search's prediction for a
+    validated ``config`` (:func:`msev_cli.nominal.settings.search_seconds`): T x ``plant.rate``
+    JSBSim steps a sample."""
+    return (max(1, round(config["T"] * float(config["plant"]["rate"]))), *PREDICTION_SECONDS)
 
 
 def default_samples(cfg: Mapping):
