@@ -456,10 +456,11 @@ def test_parallel_jobs_writing_the_same_key_are_safe(aerosonde, short, tmp_path)
         import json, sys
         from msev_cli import nominal, trajectory
         from msev_cli.plant import load
+        from msev_cli.plant.aircraft.nominal import load_or_compute_nominal
         traj = trajectory.load("short")
         ac = load("aerosonde")
         for _ in range(2):
-            r, hit = nominal.load_or_compute_nominal(
+            r, hit = load_or_compute_nominal(
                 ac, traj, 0.5, 20, 2, nominal.validate(None), sys.argv[1]
             )
         print(json.dumps(float(r.x[-1, 11])))
