@@ -7,7 +7,7 @@ JOBS ?= 2
 EXTRAS ?= dev
 SHELL := bash
 
-.PHONY: setup test lint format bench paper compare check-claims clean
+.PHONY: setup test test-fast lint format bench paper compare check-claims clean
 
 setup:  ## create .venv and install msev with its extras (EXTRAS=dev; dev,ray for Ray), pinned by constraints.txt
 	@echo "setup: 1/3 $(VENV) with $$($(PY) --version)"
@@ -28,6 +28,9 @@ lint:  ## ruff lint and format check
 
 test: lint  ## lint, then the whole test suite on $(JOBS) workers
 	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python -m pytest -n $(JOBS) -q
+
+test-fast: lint  ## lint, then the test suite without the tests marked slow, on $(JOBS) workers
+	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python -m pytest -n $(JOBS) -q -m "not slow"
 
 format:
 	$(BIN)/ruff format .

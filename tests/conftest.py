@@ -21,7 +21,7 @@ MSEV = [sys.executable, "-m", "msev_cli"]
 TRACEABLE = {**os.environ, "PYTHONFAULTHANDLER": "1"}
 
 
-def default_sigint():
+def _default_sigint():
     """``preexec_fn`` of a process that a test interrupts: SIGINT at its default, so that Python
     installs its handler there even when the suite runs as a background job of a shell without
     job control, whose children inherit SIGINT ignored (and Python keeps it ignored)."""
@@ -30,9 +30,16 @@ def default_sigint():
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def interrupt(proc, timeout):
-    """Send SIGINT to ``proc`` (started with ``env=TRACEABLE``) and wait up to ``timeout`` s;
-    return its stderr. If it has not stopped, fail with the tracebacks of its threads."""
+def start_interruptible(args, cwd):
+    """Start ``args`` as a process that a test interrupts: text mode, stdout and stderr piped,
+    faulthandler on and SIGINT at its default."""
+    return subprocess.Popen(args, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env=TRACEABLE, preexec_fn=_default_sigint)  # fmt: skip
+
+
+def interrupt_process(proc, timeout):
+    """Send SIGINT to ``proc`` (started by :func:`start_interruptible`) and wait up to ``timeout``
+    s; return its stderr. If it has not stopped, fail with the tracebacks of its threads."""
     import signal
 
     proc.send_signal(signal.SIGINT)
@@ -69,6 +76,29 @@ def msev():
     """``msev(*args, cwd=..., env=...)``: run the ``msev`` command in a subprocess; returns the
     CompletedProcess (text mode)."""
     return run_cli
+
+
+@pytest.fixture(scope="session")
+def interruptible():
+    """``interruptible(args, cwd)``: start the command ``args`` in ``cwd`` as a process that the
+    test will interrupt; returns the Popen (text mode, stdout and stderr piped), with faulthandler
+    on and SIGINT at its default."""
+    return start_interruptible
+
+
+@pytest.fixture(scope="session")
+def interrupt():
+    """``interrupt(proc, timeout)``: send SIGINT to a process of ``interruptible`` and wait up to
+    ``timeout`` s for it; returns its stderr, or fails the test with the tracebacks of its threads
+    if it has not stopped."""
+    return interrupt_process
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    """A cache directory (``cache_dir=``) shared by the tests of a module: its nominal controls
+    and prior models are computed once."""
+    return str(tmp_path_factory.mktemp("cache"))
 
 
 # --------------------------------------------------------------------------------------------

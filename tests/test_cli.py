@@ -28,6 +28,7 @@ def test_help_says_what_the_command_does_and_shows_an_example(args, words, msev)
         assert word in proc.stdout, word
 
 
+@pytest.mark.slow
 def test_run_writes_log_under_hydra_run_dir_and_report_prints_table(tmp_path, msev):
     proc = msev("run", *SMALL, "hydra.run.dir=one", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
@@ -205,17 +206,13 @@ def test_the_memory_estimate_takes_what_the_plant_kind_keeps_per_sample():
     assert sample_floats("armax") == (4, 0)  # y and the random streams
 
 
-def test_ctrl_c_stops_a_long_run_within_a_second(tmp_path):
-    import subprocess
+def test_ctrl_c_stops_a_long_run_within_a_second(tmp_path, interruptible, interrupt):
     import sys
     import time
 
-    from tests.conftest import TRACEABLE, default_sigint, interrupt
-
     args = [sys.executable, "-m", "msev_cli", "run", "plant=armax", "samples=200000",
             "progress=false", "hydra.run.dir=long"]  # fmt: skip
-    proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, env=TRACEABLE, preexec_fn=default_sigint)  # fmt: skip
+    proc = interruptible(args, cwd=tmp_path)
     time.sleep(8)  # imports, then well into the loop
     assert proc.poll() is None, "the run ended before the interrupt"
     start = time.perf_counter()

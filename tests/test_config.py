@@ -21,6 +21,34 @@ def group_options():
                 yield group, option.name[:-5]
 
 
+def file_settings(group, option):
+    """``(path, value)`` of every literal value that the file ``conf/<group>/<option>.yaml`` sets,
+    ``path`` the keys from the top of the composed configuration (``defaults``, ``hydra`` and
+    interpolations left out)."""
+    from omegaconf import OmegaConf
+
+    text = (CONF / group / f"{option}.yaml").read_text()
+    node = OmegaConf.to_container(OmegaConf.create(text), resolve=False)
+    node.pop("defaults", None)
+    node.pop("hydra", None)
+    todo = [((), node) if text.startswith("# @package _global_") else ((group,), node)]
+    while todo:
+        path, value = todo.pop()
+        if isinstance(value, dict):
+            todo += [((*path, k), v) for k, v in value.items()]
+        elif not (isinstance(value, str) and "${" in value):
+            yield path, value
+
+
+def at(cfg, path):
+    """The value at ``path`` in ``cfg``, or ``"<missing>"``."""
+    for key in path:
+        if not isinstance(cfg, dict) or key not in cfg:
+            return "<missing>"
+        cfg = cfg[key]
+    return cfg
+
+
 @pytest.mark.parametrize(("group", "option"), list(group_options()))
 def test_every_config_file_composes_and_validates(group, option):
     overrides = [f"{group}={option}"]
@@ -29,7 +57,14 @@ def test_every_config_file_composes_and_validates(group, option):
     if group == "experiment":
         overrides = [f"+experiment={option}"]
     cfg = compose_config(overrides)
-    validate(cfg)
+    # the option is what was composed: every value that its file sets is there
+    settings = list(file_settings(group, option))
+    assert settings
+    for path, value in settings:
+        assert at(cfg, path) == value, ".".join(path)
+    # and it validates to a normalised configuration: validating that again changes nothing
+    out = validate(cfg)
+    assert validate(out) == out
 
 
 def test_defaults_and_weight_patterns():

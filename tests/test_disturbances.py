@@ -15,6 +15,7 @@ tolerance, so a pass is not luck and a failure is not noise.
 from __future__ import annotations
 
 import copy
+import importlib
 import math
 import subprocess
 import sys
@@ -579,6 +580,11 @@ def test_validation_loads_no_scipy_and_no_model_module():
     "module", ["settings", "spectra", "filters", "discretization", "generator", "__init__"]
 )
 def test_each_module_imports_first_in_a_fresh_interpreter(module):
-    # no import cycle: every module of the package can be the first one imported
+    # no import cycle: every module of the package can be the first one imported, silently, and
+    # then has every public name that it has when imported after the others
     name = "msev_cli.disturbances" + ("" if module == "__init__" else f".{module}")
-    subprocess.run([sys.executable, "-c", f"import {name}"], check=True)
+    code = f"import {name} as m\nprint(repr(sorted(n for n in m.__all__ if hasattr(m, n))))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert (out.returncode, out.stderr) == (0, "")
+    public = sorted(importlib.import_module(name).__all__)
+    assert public and eval(out.stdout) == public  # noqa: S307 - our own repr of a list of names

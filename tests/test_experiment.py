@@ -9,11 +9,6 @@ from msev_cli.log import read_log
 from msev_cli.simulate import execute, run
 
 
-@pytest.fixture(scope="module")
-def cache(tmp_path_factory):
-    return str(tmp_path_factory.mktemp("cache"))
-
-
 def test_default_run_is_the_paper_experiment(compose):
     cfg = compose()
     assert cfg["plant"]["name"] == "aerosonde" and cfg["trajectory"]["name"] == "paper"

@@ -45,6 +45,7 @@ def _msev(top, *args):
                           capture_output=True, text=True, timeout=600)  # fmt: skip
 
 
+@pytest.mark.slow
 def test_the_documented_law_and_plant_run_through_msev_run(extended):
     proc = _msev(extended, "run", "plant=armax_switch", "cases=[adaptive,fixed,proportional]",
                  "samples=400", "plant.switch_at=200", "hydra.run.dir=out")  # fmt: skip
@@ -86,8 +87,24 @@ def test_the_documented_law_is_tuned_in_its_own_search_space(extended):
     assert "{'du_max': " in line and "'proportional': {'kp': " in line  # the law's overrides
 
 
-def test_the_unextended_msev_has_neither_example():
+#: The registries that the diffs extend, as msev sees them: the case names and the plant kinds.
+REGISTRIES = """
+from msev_cli import controllers, plant
+print(repr((list(controllers.case_names()), sorted(plant.KINDS))))
+"""
+
+
+def test_the_diffs_add_exactly_the_two_examples_to_the_registries(extended):
+    # the examples are new to msev, and applying the page's diffs registers both, in the order
+    # of registration, and changes no other case or kind
     from msev_cli import controllers, plant
 
     assert "proportional" not in controllers.case_names()
     assert "armax_switch" not in plant.KINDS
+    env = {**os.environ, "PYTHONPATH": str(extended)}
+    proc = subprocess.run([sys.executable, "-c", REGISTRIES], cwd=extended, env=env,
+                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    cases, kinds = eval(proc.stdout)  # noqa: S307 - our own repr of two lists of names
+    assert cases == [*controllers.case_names(), "proportional"]
+    assert kinds == sorted([*plant.KINDS, "armax_switch"])

@@ -168,6 +168,7 @@ def test_loading_and_flying_opens_no_port_and_writes_no_file(compose, tmp_path, 
     assert set(os.listdir(root)) == before_root
 
 
+@pytest.mark.slow
 def test_a_short_closed_loop_logs_every_group_of_the_figures(c172x, tmp_path, monkeypatch, h5):
     from msev_cli import simulate
     from msev_cli.plant.jsbsim import loop as jsbsim_loop
@@ -235,9 +236,10 @@ def test_a_validated_config_validates_to_itself_and_takes_the_presets_guard(comp
 
 
 def test_validation_loads_neither_jsbsim_numba_nor_scipy():
-    code = ("import sys\nfrom tests.conftest import config\n"
+    code = ("import sys\nfrom msev_cli.cli import compose_config\n"
+            "from msev_cli.schema import validate\n"
             "for a in ('c172x', 'f16', '737'):\n"
-            "    config('plant=jsbsim', f'plant.aircraft={a}')\n"
+            "    validate(compose_config(['plant=jsbsim', f'plant.aircraft={a}']))\n"
             "print(sorted({m.split('.')[0] for m in sys.modules} & {'jsbsim', 'numba', 'scipy'}))")  # fmt: skip
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          cwd=os.path.dirname(os.path.dirname(__file__)))  # fmt: skip

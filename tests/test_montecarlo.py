@@ -1,6 +1,5 @@
 """Monte Carlo mode (issue 15): many seeds in one job, each log that of ``msev run seed=S``."""
 
-import subprocess
 import sys
 import time
 
@@ -8,17 +7,11 @@ import numpy as np
 import pytest
 
 from msev_cli.log import read_log
-from tests.conftest import TRACEABLE, default_sigint, interrupt
 
 #: A short aircraft experiment: the default cases and weights on 120 samples.
 AIRCRAFT = ["samples=120", "progress=false"]
 #: The known linear plant, short; with max_error=10 seeds 3 and 4 diverge, 5 and 6 do not.
 ARMAX = ["plant=armax", "samples=60", "model.order=2", "max_error=10", "progress=false"]
-
-
-@pytest.fixture(scope="module")
-def cache(tmp_path_factory):
-    return str(tmp_path_factory.mktemp("cache"))
 
 
 def seed_logs(path):
@@ -41,6 +34,7 @@ def assert_same_log(a, b):
             np.testing.assert_array_equal(attrs[key], other[key], err_msg=f"{group}@{key}")
 
 
+@pytest.mark.slow
 def test_every_seed_is_bitwise_the_single_run_of_that_seed(tmp_path, msev, cache):
     # 4 seeds on 2 forked workers: the first runs in the parent, the others reuse its prepared
     # experiment and the open loop's remembered steps
@@ -145,12 +139,12 @@ def test_bad_monte_carlo_settings_stop_before_any_work(tmp_path, msev, override,
     assert not (tmp_path / "x").exists()
 
 
-def test_ctrl_c_stops_the_workers_at_once_and_says_how_to_resume(tmp_path):
-    proc = subprocess.Popen(
+def test_ctrl_c_stops_the_workers_at_once_and_says_how_to_resume(
+    tmp_path, interruptible, interrupt
+):
+    proc = interruptible(
         [sys.executable, "-m", "msev_cli", "run", *ARMAX, "max_error=1e6", "samples=20000",
-         "montecarlo.seeds=400", "montecarlo.jobs=2", "hydra.run.dir=mc"],
-        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=TRACEABLE,
-        preexec_fn=default_sigint,
+         "montecarlo.seeds=400", "montecarlo.jobs=2", "hydra.run.dir=mc"], cwd=tmp_path,
     )  # fmt: skip
     deadline = time.time() + 120
     while not list((tmp_path / "mc").glob("seed=*/log.h5")) and time.time() < deadline:

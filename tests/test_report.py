@@ -222,6 +222,7 @@ def test_a_run_with_a_model_free_case_reports_it_with_empty_parameter_cells(tmp_
     assert re.search(r"^pid\s+complete", text, flags=re.M), text
 
 
+@pytest.mark.slow
 def test_a_sweep_with_a_model_free_case_has_its_pivots_and_figure_panels(tmp_path, synthetic_sweep):
     synthetic_sweep(tmp_path, horizons=(2, 4), orders=(2, 4), K=20, model_free=MODEL_FREE)
     assert report(tmp_path, stream=io.StringIO()) == 0

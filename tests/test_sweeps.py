@@ -34,6 +34,7 @@ def test_a_failing_job_does_not_stop_the_sweep_and_exits_nonzero(tmp_path, msev)
     assert "complete" in report.stdout and "failed" in report.stdout
 
 
+@pytest.mark.slow
 def test_joblib_launcher_runs_the_sweep_in_parallel_processes(tmp_path, msev):
     proc = msev(
         "run", "-m", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", *SMALL,
@@ -44,6 +45,7 @@ def test_joblib_launcher_runs_the_sweep_in_parallel_processes(tmp_path, msev):
     assert "Joblib.Parallel(n_jobs=2," in proc.stdout  # Hydra's launcher line (its log: stdout)
 
 
+@pytest.mark.slow
 def test_ray_launcher_runs_a_sweep_on_a_local_ray_instance(tmp_path, msev):
     pytest.importorskip("ray", reason="the optional extra msev[ray]")
     proc = msev(
@@ -58,6 +60,7 @@ def test_ray_launcher_runs_a_sweep_on_a_local_ray_instance(tmp_path, msev):
     assert "include_dashboard': False" in proc.stdout + proc.stderr
 
 
+@pytest.mark.slow
 def test_submitit_local_launcher_runs_the_same_machinery(tmp_path, msev):
     proc = msev(
         "run", "-m", "hydra/launcher=submitit_local", "hydra.launcher.timeout_min=5", *SMALL,
@@ -109,6 +112,7 @@ def _loky_workers(parent):
     return pids
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads worker PIDs from /proc")
 def test_a_killed_worker_stops_the_sweep_with_a_summary_and_resume_finishes_it(tmp_path, msev):
     args = [
@@ -139,6 +143,7 @@ def test_a_killed_worker_stops_the_sweep_with_a_summary_and_resume_finishes_it(t
     assert [read_log(p).status for p in logs_below(tmp_path / "sw")] == ["complete"] * 2
 
 
+@pytest.mark.slow
 def test_resume_skips_complete_jobs_and_reruns_missing_ones(tmp_path, msev):
     args = ["run", "-m", *SMALL, "seed=1,2", "hydra.sweep.dir=sw"]
     assert msev(*args, cwd=tmp_path).returncode == 0
@@ -154,6 +159,7 @@ def test_resume_skips_complete_jobs_and_reruns_missing_ones(tmp_path, msev):
     assert again.returncode == 0 and again.stderr.count("skipped") == 2, again.stderr
 
 
+@pytest.mark.slow
 def test_same_sweep_twice_is_bitwise_identical_and_rerun_repeats_a_job(tmp_path, msev):
     for name in ("a", "b"):
         args = ["run", "-m", *SMALL, "seed=1,2", f"hydra.sweep.dir={name}"]
