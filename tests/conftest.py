@@ -64,6 +64,15 @@ def run_cli(*args, cwd=None, timeout=300, env=None):
     )
 
 
+@pytest.fixture(scope="session", autouse=True)
+def fresh_kernels():
+    """numba's disk cache of msev's kernels checked once, before any test calls a kernel
+    directly (:func:`msev_cli.cache.check_kernels`, as the simulation and the aircraft do)."""
+    from msev_cli.cache import check_kernels
+
+    check_kernels()
+
+
 @pytest.fixture(scope="session")
 def compose():
     """``compose(*overrides)``: the composed and validated configuration (a plain dict), as

@@ -118,6 +118,7 @@ class Aircraft:
             No steady flight exists at the configured trim (``plant.trim``) or at the
             autothrottle's ``airspeed_ref`` (``plant.thrust``).
         """
+        check_kernels()  # before the trim below runs the compiled model
         cfg = _config.to_dict(section)
         params = _config.pack(cfg, throttle_ref=0.5)
         tcfg = cfg["trim"]
