@@ -2,13 +2,18 @@
 
 The layout is documented in ``docs/log-format.md``. This is the only module that writes HDF5. Files
 use plain datasets and attributes (no pickles, no object arrays), so MATLAB's ``h5read``, pandas
-and any HDF5 tool can read them.
+and any HDF5 tool can read them. Every log says where it came from: the commit of msev's checkout
+(the root attribute ``git_commit``) and the interpreter, platform, command line and library
+versions of the process that wrote it (the group ``/provenance``), computed once per process.
 """
 
 from __future__ import annotations
 
 import os
+import platform
 import re
+import subprocess
+import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,6 +39,81 @@ _UNIT_NAMES = frozenset(UNIT_SOURCES.values())
 SCHEMA = "msev-log"
 SCHEMA_VERSION = 1
 LOG_NAME = "log.h5"
+
+#: The distributions whose versions every log records in ``/provenance``, by their names on PyPI
+#: (each an attribute of that name; ``not installed`` when the distribution is missing).
+PROVENANCE_PACKAGES = ("numpy", "scipy", "numba", "h5py", "hydra-core", "optuna", "jsbsim")
+#: The group of a log's provenance (docs/log-format.md).
+PROVENANCE_GROUP = "provenance"
+#: Seconds that each git call of :func:`git_commit` may take before the commit is ``unknown``.
+GIT_TIMEOUT = 5.0
+_PACKAGE_DIR = Path(__file__).resolve().parent
+_PROCESS: dict = {}
+
+
+def _git(directory, *args):
+    """``git -C directory ARGS``'s stdout, or None when git fails, is missing or takes longer than
+    :data:`GIT_TIMEOUT`. No lock is taken (``git status`` would otherwise refresh the index of a
+    checkout that someone else is committing in), and a ``GIT_DIR`` of the caller's is ignored:
+    the checkout is found from ``directory`` alone."""
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("GIT_DIR", "GIT_WORK_TREE", "GIT_INDEX_FILE", "GIT_COMMON_DIR")}  # fmt: skip
+    env["GIT_OPTIONAL_LOCKS"] = "0"
+    try:
+        proc = subprocess.run(["git", "-C", str(directory), *args], capture_output=True,
+                              text=True, timeout=GIT_TIMEOUT, env=env, stdin=subprocess.DEVNULL)  # fmt: skip
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return proc.stdout if proc.returncode == 0 else None
+
+
+def git_commit(directory=None, tracked="__init__.py") -> str:
+    """The commit of the checkout that holds msev's package (or ``directory``): ``<sha>``,
+    ``<sha>-dirty`` when ``git status --porcelain`` lists any change (untracked files included,
+    ignored ones not), or ``unknown`` outside a checkout, where the checkout does not track
+    ``directory/tracked`` (an installed package inside some other repository), or when git is
+    missing or slow.
+
+    The checkout is found from the package's directory, never from the working directory.
+    Computed once per process and directory (three git calls, tens of ms): a Monte Carlo study's
+    forked workers inherit their parent's."""
+    directory = _PACKAGE_DIR if directory is None else Path(directory).resolve()
+    key = ("git_commit", directory, tracked)
+    if key not in _PROCESS:
+        commit = "unknown"
+        head = _git(directory, "rev-parse", "--verify", "HEAD")
+        if head and (_git(directory, "ls-files", "--", tracked) or "").strip():
+            status = _git(directory, "status", "--porcelain")
+            if status is not None:
+                commit = head.strip() + ("-dirty" if status.strip() else "")
+        _PROCESS[key] = commit
+    return _PROCESS[key]
+
+
+def _distribution_version(name) -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(name)
+    except PackageNotFoundError:
+        return "not installed"
+
+
+def process_provenance() -> dict:
+    """Where a log comes from: the attributes of its ``/provenance`` group (docs/log-format.md):
+    ``python``, ``platform``, the version of each of :data:`PROVENANCE_PACKAGES`, ``argv`` (this
+    process's ``sys.argv`` when the log is written: ``["msev run", <its arguments>]`` under
+    ``msev run``, which hands Hydra its arguments so) and ``orig_argv`` (``sys.orig_argv``: the
+    interpreter's own command line, as it started). The versions are looked up once per
+    process."""
+    if "versions" not in _PROCESS:
+        _PROCESS["versions"] = {
+            "python": f"{platform.python_implementation()} {platform.python_version()}",
+            "platform": platform.platform(),
+            **{name: _distribution_version(name) for name in PROVENANCE_PACKAGES},
+        }
+    return {**_PROCESS["versions"], "argv": [str(a) for a in sys.argv],
+            "orig_argv": [str(a) for a in getattr(sys, "orig_argv", sys.argv)]}  # fmt: skip
 
 
 def _attr_value(value):
@@ -92,8 +172,12 @@ def _set_attrs(obj, values):
             attr.close()
 
 
-def write_log(path, *, config_yaml, status, datasets, attrs=None, group_attrs=None, error=None):
+def write_log(path, *, config_yaml, status, datasets, attrs=None, group_attrs=None, error=None,
+              provenance=True):  # fmt: skip
     """Write a run log atomically: to a temporary file beside ``path``, then rename.
+
+    Every log says where it came from: the root attribute ``git_commit`` (:func:`git_commit`)
+    and the group ``/provenance`` (:func:`process_provenance`), unless ``provenance`` is False.
 
     Parameters
     ----------
@@ -110,7 +194,14 @@ def write_log(path, *, config_yaml, status, datasets, attrs=None, group_attrs=No
         Group path -> attributes (the groups are created if needed).
     error : str, optional
         Root ``error`` attribute of a failed run.
+    provenance : bool, default True
+        Write ``git_commit`` and ``/provenance``.
     """
+    group_attrs = dict(group_attrs or {})
+    if provenance:
+        attrs = {"git_commit": git_commit(), **(attrs or {})}
+        group_attrs[PROVENANCE_GROUP] = {**process_provenance(),
+                                         **group_attrs.get(PROVENANCE_GROUP, {})}  # fmt: skip
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
@@ -132,7 +223,7 @@ def write_log(path, *, config_yaml, status, datasets, attrs=None, group_attrs=No
                     ds = _numeric_dataset(f, name, np.asarray(value))
                 if units is not None:
                     _set_attrs(ds, {"units": units})
-            for name, values in (group_attrs or {}).items():
+            for name, values in group_attrs.items():
                 _set_attrs(f.require_group(name), values)
             f.flush()
         os.replace(tmp, path)
@@ -248,6 +339,16 @@ class RunLog(CaseTables):
             return str(kind)
         section = self.config.get("plant")
         return str(section.get("kind", "")) if isinstance(section, Mapping) else ""
+
+    @property
+    def provenance(self) -> dict:
+        """Where the log came from: the root attribute ``git_commit`` and the attributes of
+        ``/provenance`` (``python``, ``platform``, ``argv``, ``orig_argv``, a version per
+        distribution of :data:`PROVENANCE_PACKAGES`), those the log has. Empty for a log written before msev
+        recorded them; only ``git_commit`` for one read with ``data=False`` or ``"metrics"``,
+        which read no ``/provenance``."""
+        out = {"git_commit": self.attrs["git_commit"]} if "git_commit" in self.attrs else {}
+        return {**out, **self.group_attrs.get(PROVENANCE_GROUP, {})}
 
     @property
     def cases(self) -> list[str]:

@@ -7,6 +7,11 @@ window is wide enough (two figures of 440 px at least), one under the other wher
 ``id`` on the page is unique: sections are ``s-<name>``, figures and tables their file names, runs
 ``run-<label>``. A sweep's page leads with the sweep's own figures.
 
+The section *Provenance* (``s-provenance``) says where the logs came from: for each field of
+:attr:`msev_cli.log.RunLog.provenance` (the commit, Python, the platform, the versions of the
+libraries, the command line) its distinct values over the logs, with how many logs have each;
+each run's own values are in its entry under *Runs*.
+
 A small inline script checks, once the page has loaded, that every image decoded, and writes the
 result into the element ``#image-check`` (``data-total``, ``data-broken``; ``data-viewport`` and
 ``data-scroll-width``, the window's and the page's width in CSS px); it also writes each figure's
@@ -23,6 +28,7 @@ from pathlib import Path
 import yaml
 
 from .. import __version__
+from ..log import PROVENANCE_PACKAGES
 from .tables import format_value
 
 __all__ = ["FigureEntry", "TableEntry", "write_index", "INDEX_NAME"]
@@ -215,10 +221,73 @@ def _run(run) -> str:
         if overrides:
             parts.append(f"<p>Overrides: <code>{_e(' '.join(map(str, overrides)))}</code></p>")
         parts.append(f"<p>msev {_e(run.attrs.get('msev_version', '?'))}</p>")
+        parts.append(_run_provenance(run))
         config = yaml.safe_dump(run.config, sort_keys=False, allow_unicode=True)
         parts.append(f"<pre>{_e(config)}</pre>")
     parts.append("</details>")
     return "\n".join(parts)
+
+
+#: The provenance of a log (:attr:`msev_cli.log.RunLog.provenance`), in the order shown.
+PROVENANCE_FIELDS = ("git_commit", "python", "platform", *PROVENANCE_PACKAGES, "argv", "orig_argv")
+#: At most this many distinct values of one field are listed in the provenance section.
+PROVENANCE_VALUES = 8
+
+
+def _provenance_text(value) -> str:
+    if isinstance(value, (list, tuple)):
+        return " ".join(str(v) for v in value)
+    return str(value)
+
+
+def _provenance_values(runs) -> dict:
+    """Field -> [(value, logs)]: the distinct values of each provenance field over the readable
+    ``runs``, most frequent first; ``not recorded`` for the logs without it (written before
+    msev recorded provenance)."""
+    out = {}
+    readable = [r for r in runs if r.readable]
+    for key in PROVENANCE_FIELDS:
+        counts = {}
+        for run in readable:
+            value = run.provenance.get(key)
+            text = "not recorded" if value is None else _provenance_text(value)
+            counts[text] = counts.get(text, 0) + 1
+        out[key] = sorted(counts.items(), key=lambda item: -item[1])
+    return out
+
+
+def _provenance(runs) -> list[str]:
+    """The section ``s-provenance``: where the logs come from (``git_commit``, Python, platform,
+    the versions, the command line); each field's distinct values, with how many logs have each
+    when there are several logs."""
+    readable = sum(r.readable for r in runs)
+    parts = ['<h2 id="s-provenance">Provenance</h2>']
+    if not readable:
+        return [*parts, "<p>No readable log.</p>"]
+    rows = []
+    for key, values in _provenance_values(runs).items():
+        shown = values[:PROVENANCE_VALUES]
+        cells = "<br>".join(
+            f"<code>{_e(text)}</code>" + (f" ({count} of {readable} logs)" if readable > 1 else "")
+            for text, count in shown
+        )
+        if len(values) > len(shown):
+            cells += f"<br>… and {len(values) - len(shown)} more value(s)"
+        rows.append(f'<tr><th>{_e(key)}</th><td style="text-align: left">{cells}</td></tr>')
+    what = "the log" if readable == 1 else f"the {readable} logs: the distinct values"
+    parts.append(f"<p>Where {what} came from (each run's own values are under Runs).</p>")
+    parts.append(f'<div class="scroll"><table class="data">{"".join(rows)}</table></div>')
+    return parts
+
+
+def _run_provenance(run) -> str:
+    """One line of a run's provenance: its commit, Python, versions and command line."""
+    prov = run.provenance
+    if not prov:
+        return "<p>Provenance: not recorded (a log written before msev recorded it).</p>"
+    items = [f"{_e(key)} <code>{_e(_provenance_text(prov[key]))}</code>"
+             for key in PROVENANCE_FIELDS if key in prov]  # fmt: skip
+    return f'<p class="provenance">Provenance: {"; ".join(items)}</p>'
 
 
 def write_index(out_dir, root, runs, figures, skipped, tables) -> Path:
@@ -256,7 +325,11 @@ def write_index(out_dir, root, runs, figures, skipped, tables) -> Path:
         sections.append(("s-comparison", "Controllers compared", comparison))
     sections.append(("s-figures", "Figures of the paper", paper))
     toc = [f'<a href="#{key}">{_e(heading)}</a>' for key, heading, _ in sections]
-    toc += ['<a href="#s-tables">Tables</a>', '<a href="#s-runs">Runs</a>']
+    toc += [
+        '<a href="#s-tables">Tables</a>',
+        '<a href="#s-provenance">Provenance</a>',
+        '<a href="#s-runs">Runs</a>',
+    ]
     body.append(f"<p>{' · '.join(toc)}</p>")
     if problems:
         body.append('<h2 id="s-problems">Failed or unreadable runs</h2><ul>')
@@ -275,6 +348,7 @@ def write_index(out_dir, root, runs, figures, skipped, tables) -> Path:
             body.append("</ul>")
     body.append('<h2 id="s-tables">Tables</h2>')
     body += [_table(t) for t in tables]
+    body += _provenance(runs)
     body.append('<h2 id="s-runs">Runs and their configs</h2>')
     body += [_run(r) for r in runs]
     page = (
