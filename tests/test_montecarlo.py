@@ -31,8 +31,9 @@ def assert_same_log(a, b):
     assert set(la.data) == set(lb.data)
     for key in la.data:
         np.testing.assert_array_equal(la.data[key], lb.data[key], err_msg=key)
-    # every attribute too, but the wall time per step and whether a cache was hit
-    volatile = {"step_seconds", "cache_hit", "prior_hit"}
+    # every attribute too, but the wall time per step, whether a cache was hit and the command
+    # line that wrote the log (/provenance)
+    volatile = {"step_seconds", "cache_hit", "prior_hit", "argv", "orig_argv"}
     assert set(la.group_attrs) == set(lb.group_attrs)
     for group, attrs in la.group_attrs.items():
         other = lb.group_attrs[group]
