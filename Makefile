@@ -56,6 +56,10 @@ paper:  ## the runs of the paper's figures 3-17 (conf/experiment/paper.yaml) int
 check-claims:  ## the paper's claims over 10 seeds, with the thresholds of docs/model.md
 	$(BIN)/python -m msev_cli.claims --seeds 10
 
+.PHONY: docs-numbers
+docs-numbers:  ## the tables of results in README.md and docs/ from fresh runs, rewritten between their <!-- numbers:NAME --> markers (bench/docs_numbers.py; 12 min on the 2 loaded cores); CHECK=1: write nothing, exit 1 if one is stale
+	$(BIN)/python bench/docs_numbers.py --jobs $(JOBS) $(if $(CHECK),--check)
+
 compare:  ## every controller, tuned, on the held-out seeds 100-119 (conf/experiment/compare.yaml), and its report
 	$(BIN)/msev run -m +experiment=compare hydra/launcher=joblib; rc=$$?; \
 	MPLBACKEND=Agg $(BIN)/msev report runs/compare || exit 1; \
