@@ -272,14 +272,14 @@ def test_the_face_is_light_and_each_name_comes_from_its_module():
         "print(loaded(), r.__all__ == dir(r))\n"
         "import msev_cli.report.build\n"
         "print(loaded())\n"
-        "print({n: getattr(r, n).__module__ for n in ('report', 'load_runs', 'Run')})\n"
+        "print({n: getattr(r, n).__module__ for n in ('report', 'load_runs', 'case_table')})\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.splitlines() == [
         "[] True",
         "[]",
         "{'report': 'msev_cli.report.build', 'load_runs': 'msev_cli.report.build', "
-        "'Run': 'msev_cli.report.tables'}",
+        "'case_table': 'msev_cli.report.tables'}",
     ]
 
 
