@@ -19,6 +19,7 @@ Order of work at step k (:meth:`PseudoLinearRegression.update` then
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -108,6 +109,42 @@ def rels_update(theta, P, y_hist, u_hist, e_hist, y, adapt, forgetting, posterio
     return eps
 
 
+class EstimatorArgs(NamedTuple):
+    """The arguments of :func:`rels_update` but y(k), as one bundle for a compiled loop that
+    calls it (:meth:`PseudoLinearRegression.kernel_args`); the arrays are the estimator's own,
+    updated in place.
+
+    Attributes
+    ----------
+    theta, P : ndarray
+        Θ̂ (3n,) and the covariance T (3n, 3n).
+    y_hist, u_hist, e_hist : ndarray
+        The histories of y, u and ê, each (n,).
+    adapt : bool
+        Update Θ̂ and T (false: a fixed-parameter model).
+    forgetting : float
+    posterior : bool
+    max_trace, reset_trace : float
+        The safeguards' thresholds, ≤ 0 when off.
+    p0 : float
+    events : ndarray of int64
+        The safeguards' counts (trace clips, covariance resets).
+    """
+
+    theta: np.ndarray
+    P: np.ndarray
+    y_hist: np.ndarray
+    u_hist: np.ndarray
+    e_hist: np.ndarray
+    adapt: bool
+    forgetting: float
+    posterior: bool
+    max_trace: float
+    reset_trace: float
+    p0: float
+    events: np.ndarray
+
+
 @dataclass
 class EstimatorEvents:
     """Counts of the safeguard events of one estimator (all zero with the paper's defaults)."""
@@ -175,10 +212,10 @@ class PseudoLinearRegression:
         clips, resets = (int(v) for v in self._events)
         return EstimatorEvents(covariance_resets=resets, trace_clips=clips)
 
-    def kernel_args(self, adapt: bool = True) -> tuple:
+    def kernel_args(self, adapt: bool = True) -> EstimatorArgs:
         """The arguments of :func:`rels_update` but y(k), for a compiled loop that calls it."""
         theta, P, y_hist, u_hist, e_hist = self._state
-        return (theta, P, y_hist, u_hist, e_hist, bool(adapt), *self._options)
+        return EstimatorArgs(theta, P, y_hist, u_hist, e_hist, bool(adapt), *self._options)
 
     def regressor(self) -> np.ndarray:
         """Eq. (11): the regression vector Z(k) from the stored history (:func:`regressor`)."""

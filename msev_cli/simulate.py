@@ -24,6 +24,15 @@ from . import controllers
 from . import log as runlog
 from .cache import check_kernels
 from .errors import SimulationFailure
+from .failures import (
+    NUMERICAL_ERRORS,
+    bound_correction,
+    case_outcome,
+    correction_failure,
+    loop_failure,
+    numerical_reason,
+    output_failure,
+)
 from .frames import CaseTables
 from .metrics import case_metrics
 from .plant import kind_module
@@ -156,9 +165,10 @@ def run_case(
 
 def _python_loop(plant, controller, e_m, excitation, bound, limit, arr, progress):
     """The loop of :func:`run_case`, step by step in Python: (status, failed_step, reason,
-    clips, step_seconds)."""
+    clips, step_seconds). Its checks, bound and failure reasons are those of the compiled loop
+    (:mod:`msev_cli.failures`)."""
     K, clips = len(e_m), 0
-    status, failed_step, reason = "complete", -1, ""
+    failure = None
     spent, steps = 0.0, 0
     clock = time.perf_counter
     # the loop runs millions of times in a study: its arrays are looked up once
@@ -168,36 +178,34 @@ def _python_loop(plant, controller, e_m, excitation, bound, limit, arr, progress
     for k in ks:
         try:
             y_true = plant.output(k)
-            if not np.isfinite(y_true):
-                raise SimulationFailure(k, "non-finite plant output")
-            if abs(y_true) > limit:
-                raise SimulationFailure(
-                    k, f"|tracking error| {abs(y_true):.4g} exceeds max_error {limit:g}"
-                )
+            why = output_failure(y_true, limit)
+            if why:
+                raise loop_failure(why, k, y_true, limit)
             y = y_true + e_m[k]
             start = clock()
             du = controller.control(y)
             spent += clock() - start
-            if not np.isfinite(du):
-                raise SimulationFailure(k, "non-finite control correction")
-            if abs(du) > bound:
-                du = bound if du > 0 else -bound
-                clips += 1
+            why = correction_failure(du)
+            if why:
+                raise loop_failure(why, k, y_true, limit)
+            du, clipped = bound_correction(du, bound)
+            clips += clipped
             u = plant.apply(k, du + excitation[k])
             start = clock()
             controller.commit(u)
             spent += clock() - start
             steps += 1
         except SimulationFailure as exc:
-            status, failed_step, reason = "failed", exc.step, exc.reason
+            failure = exc
             break
-        except (np.linalg.LinAlgError, FloatingPointError, ZeroDivisionError) as exc:
-            status, failed_step, reason = "failed", k, f"{type(exc).__name__}: {exc}"
+        except NUMERICAL_ERRORS as exc:
+            failure = SimulationFailure(k, numerical_reason(exc))
             break
         diag = controller.diagnostics()
         y_log[k], u_log[k], du_log[k], e_log[k] = y, u, du, y_true
         for name, values in per_step:
             values[k] = diag[name]
+    status, failed_step, reason = case_outcome(failure)
     return status, failed_step, reason, clips, (spent / steps if steps else float("nan"))
 
 

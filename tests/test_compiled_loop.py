@@ -5,7 +5,9 @@ import numpy as np
 import pytest
 
 from msev_cli import compiled_loop
+from msev_cli.controllers.base import Controller
 from msev_cli.plant import kind_module
+from msev_cli.plant.loop import LoopPlant
 from msev_cli.simulate import run
 
 #: The default experiment, shortened (its three MSEV cases: the compiled loop runs them all).
@@ -85,12 +87,15 @@ def test_what_it_does_not_run_falls_back_to_the_python_loop(compose):
 
 
 def test_a_plant_or_law_without_compiled_arguments_is_not_run_compiled(compose):
-    class Bare:
-        pass
+    # the bases' hooks: no compiled arguments by default
+    class BarePlant(LoopPlant):
+        start = output = apply = arrays = prior = None
+
+    class BareLaw(Controller):
+        control = commit = None
 
     arr = {"y": np.full(3, np.nan)}
-    assert (
-        compiled_loop.run_case_compiled(Bare(), Bare(), np.zeros(3), np.zeros(3), 1.0, 1.0, arr)
-        is None
-    )
+    assert BarePlant().compiled_args() is None and BareLaw().compiled_args() is None
+    run = compiled_loop.run_case_compiled
+    assert run(BarePlant(), BareLaw(), np.zeros(3), np.zeros(3), 1.0, 1.0, arr) is None
     assert np.isnan(arr["y"]).all()  # nothing was run

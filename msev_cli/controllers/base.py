@@ -11,7 +11,9 @@ The loop calls, at each step k:
 
 After the last step, ``controller.finish(arrays, T)`` returns the datasets derived from the whole
 case (for example the time constant of the estimated model), and ``controller.events()`` the
-counts of its safeguards.
+counts of its safeguards. A law that the compiled loop (:mod:`msev_cli.compiled_loop`) can run
+also gives ``controller.compiled_args()``, its compiled arguments, and takes the counts that loop
+kept with ``controller.compiled_finish(events)``; both are optional.
 
 A control law declares itself once, in its module: its :class:`Controller` subclass lists the
 datasets it logs per case (``datasets``, with shapes and units), and a :class:`Law` record names
@@ -177,3 +179,30 @@ class Controller(ABC):
     def events(self) -> dict:
         """Counts of safeguard events (projections, clips, guards) over the case."""
         return {}
+
+    def compiled_args(self):
+        """The law's arguments of the compiled loop, :func:`msev_cli.compiled_loop.run_steps`.
+
+        Optional: a law that the compiled loop can run returns its bundle (the MSEV law's
+        :class:`~msev_cli.controllers.kernels.LawArgs`, whose arrays are the controller's own
+        state, updated in place), called after the plant's :meth:`~msev_cli.plant.loop.LoopPlant.start`.
+
+        Returns
+        -------
+        LawArgs or None
+            None (the default): the case runs in the Python loop, through :meth:`control` and
+            :meth:`commit`.
+        """
+        return None
+
+    def compiled_finish(self, events):  # noqa: B027 - optional, nothing by default
+        """Take the safeguard counts that the compiled loop kept over a case it ran.
+
+        Optional: called once after a case that ran compiled (with :meth:`compiled_args` not
+        None), before :meth:`finish` and :meth:`events`; nothing by default.
+
+        Parameters
+        ----------
+        events : dict
+            Event name (``d_projections``, ``denominator_guards``) → count over the case.
+        """

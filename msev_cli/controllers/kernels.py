@@ -9,11 +9,60 @@ controller is built, so that validating a configuration does not load numba.
 
 from __future__ import annotations
 
-import numba
+from typing import NamedTuple
 
+import numba
+import numpy as np
+
+from ..estimation import EstimatorArgs
 from ..innovations import MAX_RADIUS, observer_form_into, stabilize_into
 
-__all__ = ["rebuild_model", "single_input_gain", "state_feedback"]
+__all__ = ["LawArgs", "rebuild_model", "single_input_gain", "state_feedback"]
+
+
+class LawArgs(NamedTuple):
+    """The MSEV law's arguments of the compiled loop
+    (:func:`msev_cli.compiled_loop.run_steps`): the estimator, and the arrays of
+    :func:`rebuild_model`, :func:`single_input_gain` and :func:`state_feedback`, which the loop
+    updates in place.
+
+    Attributes
+    ----------
+    estimator : msev_cli.estimation.EstimatorArgs
+        Eq. (12).
+    project_d : bool
+        Project D̂ onto the stable polynomials.
+    model_theta, phi, psi, gamma, d : ndarray
+        As in :func:`rebuild_model`: the estimate the model was built from, (Φ, Ψ, Γ), D̂.
+    feedback : bool
+        Apply Δu = gain · x̂ (false: the open loop).
+    W, S : ndarray
+        The weights of eq. (2b), W (n, n) and S (n,).
+    U : float
+    guard : bool
+        The denominator guard is on.
+    denominator_min : float
+        Its threshold (0 when off): the gain is zero for a model whose denominator of eq. (3b)
+        is not above it.
+    gain, xhat : ndarray
+        The gain M (n,) and the predicted state x̂(k) (n,).
+    """
+
+    estimator: EstimatorArgs
+    project_d: bool
+    model_theta: np.ndarray
+    phi: np.ndarray
+    psi: np.ndarray
+    gamma: np.ndarray
+    d: np.ndarray
+    feedback: bool
+    W: np.ndarray
+    S: np.ndarray
+    U: float
+    guard: bool
+    denominator_min: float
+    gain: np.ndarray
+    xhat: np.ndarray
 
 
 @numba.njit(cache=True)

@@ -107,20 +107,25 @@ class MSEVController(SelfTuningController):
         return gain, {"denominator_guards": guarded}
 
     def compiled_args(self):
-        """The estimator's and the law's arguments of :func:`msev_cli.compiled_loop.run_steps`,
-        or None for the law on the current state z(k), which the compiled loop does not run."""
+        """The estimator's and the law's arguments of :func:`msev_cli.compiled_loop.run_steps`
+        (a :class:`~msev_cli.controllers.kernels.LawArgs`), or None for the law on the current
+        state z(k), which the compiled loop does not run."""
         if self.current:
             return None
         guard = self.denominator_min is not None
-        law = (bool(self.project_d), self._model_theta, self._phi, self._psi, self._gamma, self._d,
-               bool(self.feedback), self._W, self._S, self._U, guard,
-               float(self.denominator_min) if guard else 0.0, self._gain_buffer,
-               self.predictor.xhat)  # fmt: skip
-        return self.estimator.kernel_args(self.adapt), law
+        return self._kernels.LawArgs(
+            estimator=self.estimator.kernel_args(self.adapt),
+            project_d=bool(self.project_d), model_theta=self._model_theta, phi=self._phi,
+            psi=self._psi, gamma=self._gamma, d=self._d, feedback=bool(self.feedback), W=self._W,
+            S=self._S, U=self._U, guard=guard,
+            denominator_min=float(self.denominator_min) if guard else 0.0,
+            gain=self._gain_buffer, xhat=self.predictor.xhat,
+        )  # fmt: skip
 
-    def compiled_finish(self, d_projections, denominator_guards):
-        """For the compiled loop: the safeguard counts it kept."""
-        self._counts.update(d_projections=d_projections, denominator_guards=denominator_guards)
+    def compiled_finish(self, events):
+        """For the compiled loop: the safeguard counts it kept (``d_projections``,
+        ``denominator_guards``)."""
+        self._counts.update(events)
 
 
 def _validate(section, order):

@@ -35,6 +35,9 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 
+from ..errors import SimulationFailure
+from ..failures import domain_reason
+
 __all__ = ["LoopPlant"]
 
 
@@ -43,7 +46,9 @@ class LoopPlant(ABC):
 
     Per case, the loop calls :meth:`start`, then for k = 0 … K−1 :meth:`output` and
     :meth:`apply`, then :meth:`arrays` and :meth:`finish_case`. After every case it calls
-    :meth:`finish_run` once.
+    :meth:`finish_run` once. A plant that the compiled loop can fly (:mod:`msev_cli.compiled_loop`)
+    also gives :meth:`compiled_args` and :meth:`domain_failure`; the compiled loop then steps
+    the plant instead of :meth:`output` and :meth:`apply`.
 
     Attributes
     ----------
@@ -104,3 +109,40 @@ class LoopPlant(ABC):
 
     def finish_run(self, cases):  # noqa: B027 - optional, nothing by default
         """Add plant-specific run-level datasets (to :attr:`groups`) after every case."""
+
+    def compiled_args(self):
+        """The plant's arguments of the compiled loop, :func:`msev_cli.compiled_loop.run_steps`,
+        for the case started.
+
+        Optional: a plant that the compiled loop can fly returns its bundle (the aircraft's
+        :class:`~msev_cli.plant.aircraft.integrate.PlantArgs`, whose arrays are the plant's own
+        state of the case, written in place), and gives its :meth:`domain_failure`.
+
+        Returns
+        -------
+        PlantArgs or None
+            None (the default): the case runs in the Python loop, through :meth:`output` and
+            :meth:`apply`.
+        """
+        return None
+
+    def domain_failure(self, k, code):
+        """The failure of sample k, whose step took the plant out of its domain with ``code``.
+
+        The compiled loop records it when the plant's compiled step returns the code; a plant's
+        :meth:`apply` raises the same, so that both loops record the same step and reason. By
+        default the step is k + 1 (the state that left) and the reason names the code
+        (:func:`msev_cli.failures.domain_reason`).
+
+        Parameters
+        ----------
+        k : int
+            The sample.
+        code : int
+            The plant's non-zero domain code.
+
+        Returns
+        -------
+        msev_cli.errors.SimulationFailure
+        """
+        return SimulationFailure(k + 1, domain_reason({}, code))

@@ -23,6 +23,8 @@ All are compiled by :data:`~msev_cli.plant.aircraft.jit.plant_kernel`: the compi
 ``__pycache__`` and reused by later runs.
 """
 
+from typing import NamedTuple
+
 import numpy as np
 
 from ...state import DA, DE, DR, N_STATES, PHI, THETA, U, V, W
@@ -72,6 +74,7 @@ __all__ = [
     "DOMAIN_OK",
     "DOMAIN_REASONS",
     "DOMAIN_THETA",
+    "PlantArgs",
     "airframe_derivatives",
     "applied_inputs",
     "closed_derivatives",
@@ -451,6 +454,34 @@ def _same_bits(a, b):
         if ai[i] != bi[i]:
             return False
     return True
+
+
+class PlantArgs(NamedTuple):
+    """The aircraft's arguments of the compiled loop (:func:`msev_cli.compiled_loop.run_steps`):
+    those of :func:`loop_step` after ``k, du`` (``remember`` before its ``du == 0``), then the
+    reference altitude, for one case; numba takes the bundle as one argument.
+
+    Attributes
+    ----------
+    x, u, nominal_u, saturated, params, wind, T, n_sub, remember, memory, known, failed
+        As in :func:`loop_step`.
+    z_ref : ndarray, shape (K + 1,)
+        Z_ref(k), the nominal trajectory's altitude, the output's reference.
+    """
+
+    x: np.ndarray
+    u: np.ndarray
+    nominal_u: np.ndarray
+    saturated: np.ndarray
+    params: np.ndarray
+    wind: np.ndarray
+    T: float
+    n_sub: int
+    remember: bool
+    memory: np.ndarray
+    known: np.ndarray
+    failed: np.ndarray
+    z_ref: np.ndarray
 
 
 @plant_kernel

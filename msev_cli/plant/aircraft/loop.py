@@ -263,13 +263,23 @@ class AircraftLoopPlant(FlightLoopPlant):
 
     def domain_failure(self, k, code):
         """The :class:`~msev_cli.errors.SimulationFailure` of sample k, whose end state (step
-        k + 1) left the domain with the :func:`~msev_cli.plant.aircraft.integrate.domain_error` ``code``."""
+        k + 1) left the domain with the :func:`~msev_cli.plant.aircraft.integrate.domain_error`
+        ``code``: its reason with the configured limit and the state's value
+        (:meth:`~msev_cli.plant.aircraft.model.Aircraft.domain_reason`)."""
         return SimulationFailure(k + 1, self.aircraft.domain_reason(code, self._failed))
 
     def compiled_args(self):
         """The plant's arguments of :func:`msev_cli.compiled_loop.run_steps` for the case
-        started, or None in turbulence (whose gusts are computed in Python)."""
+        started (a :class:`~msev_cli.plant.aircraft.integrate.PlantArgs`), or None in turbulence
+        (whose gusts are computed in Python)."""
         if self._turb is not None:
             return None
-        return (self._x, self._u, self.nominal.u, self._saturated, self._params, _CALM, self.T,
-                self._n_sub, self._remember, *self._memory, self._failed, self._z_ref)  # fmt: skip
+        from .integrate import PlantArgs
+
+        memory, known = self._memory
+        return PlantArgs(
+            x=self._x, u=self._u, nominal_u=self.nominal.u, saturated=self._saturated,
+            params=self._params, wind=_CALM, T=self.T, n_sub=self._n_sub,
+            remember=self._remember, memory=memory, known=known, failed=self._failed,
+            z_ref=self._z_ref,
+        )  # fmt: skip

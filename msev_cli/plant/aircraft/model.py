@@ -18,6 +18,7 @@ import numpy as np
 
 from ...cache import check_kernels
 from ...errors import SimulationFailure
+from ...failures import domain_reason
 from ...state import DA, DE, DR, N_INPUTS, N_STATES, PHI, THETA, U, V, W
 from . import aerosonde, integrate
 from . import config as _config
@@ -349,7 +350,7 @@ class Aircraft:
     def domain_reason(self, code, x=None):
         """Human-readable reason for a :func:`domain_error` code, with the configured limits."""
         dom = self.config["domain"]
-        base = integrate.DOMAIN_REASONS.get(int(code), f"unknown domain code {code}")
+        base = domain_reason(integrate.DOMAIN_REASONS, code)
         detail = {
             integrate.DOMAIN_AIRSPEED: f" = {dom['min_airspeed']} m/s",
             integrate.DOMAIN_THETA: f" = {dom['max_theta_deg']} deg",

@@ -24,6 +24,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from ... import state as st
+from ...failures import domain_reason
 from ...validators import as_mapping
 from ..flight import (
     SAMPLE_FLOATS,
@@ -215,9 +216,6 @@ class JSBSimLoopPlant(FlightLoopPlant):
         self._mass[0] = self.flight.mass
 
     def apply(self, k, du):
-        from ...errors import SimulationFailure
-        from .fdm import DOMAIN_REASONS
-
         flight = self.flight
         lo, hi = self.bounds
         de_nom = float(self.nominal.u[k, st.DE])
@@ -234,12 +232,20 @@ class JSBSimLoopPlant(FlightLoopPlant):
         u, throttle = flight.inputs()
         self._u[k], self._throttle[k] = u, throttle
         if code:
-            raise SimulationFailure(
-                k, f"the true {self.section['aircraft']}: {DOMAIN_REASONS[code]}"
-            )
+            raise self.domain_failure(k, code)
         self._x[k + 1] = flight.state()
         self._mass[k + 1] = flight.mass
         return de - de_nom
+
+    def domain_failure(self, k, code):
+        """The :class:`~msev_cli.errors.SimulationFailure` of sample k, during which the true
+        aircraft left ``plant.domain`` with the :meth:`~msev_cli.plant.jsbsim.fdm.Flight.domain_error`
+        ``code`` (the step recorded is k: JSBSim's state after it is not kept)."""
+        from ...errors import SimulationFailure
+        from .fdm import DOMAIN_REASONS
+
+        reason = domain_reason(DOMAIN_REASONS, code)
+        return SimulationFailure(k, f"the true {self.section['aircraft']}: {reason}")
 
     def extra_arrays(self):
         return {"throttle": self._throttle, "mass": self._mass}
