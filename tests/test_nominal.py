@@ -190,7 +190,7 @@ def test_the_chosen_elevator_minimises_eq31_on_a_grid(aerosonde, predictor, shor
 def test_bounded_search_matches_scipy_fminbound(aerosonde, short, short_run):
     x, k = short_run.x[50], 50
     args = (k * T, x, aerosonde.params, T, 20, 4, short.table(), short.mode)
-    ours = an.fminbound(-0.2, 0.05, 1e-5, 500, *args)
+    ours = an.fminbound(-0.2, 0.05, 1e-5, 500, an.Prediction(*args))
 
     def f(de):
         return kernels.deflection_cost(de, *args)

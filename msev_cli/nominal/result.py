@@ -11,7 +11,13 @@ import numpy as np
 from .. import state as _st
 from ..errors import SimulationFailure
 
-__all__ = ["NominalResult", "check_feasibility", "infeasible_runs"]
+__all__ = [
+    "NominalResult",
+    "check_feasibility",
+    "domain_left",
+    "infeasible_runs",
+    "nominal_failure",
+]
 
 
 @dataclass
@@ -107,6 +113,11 @@ class NominalResult:
             "nominal/domain_limited": np.asarray(self.domain_limited, dtype=np.float64),
         }
 
+    def raise_if_failed(self):
+        """Raise the :func:`nominal_failure` of a ``"failed"`` result (at its failure step)."""
+        if self.status == "failed":
+            raise nominal_failure(self.failure_step or 0, self.failure)
+
     def attrs(self):
         """Scalar attributes for the log's ``/nominal`` group (``cache_hit`` is the caller's)."""
         return {
@@ -119,6 +130,41 @@ class NominalResult:
             "failure": self.failure or "",
             "failure_step": -1 if self.failure_step is None else int(self.failure_step),
         }
+
+
+def nominal_failure(step, text):
+    """The :class:`~msev_cli.errors.SimulationFailure` that stops a run on its nominal control:
+    ``"nominal control: <text>"`` at sample ``step``."""
+    return SimulationFailure(step, f"nominal control: {text}")
+
+
+def domain_left(state, domain, reason, k=None, T=None, de=None):
+    """The ``failure`` of a search whose nominal state left the plant's domain, for
+    :func:`finished_result`.
+
+    Parameters
+    ----------
+    state : str
+        What left, for example ``"the nominal state"``.
+    domain : str
+        The domain, for example ``"plant.domain"``.
+    reason : str
+        The plant's reason for its domain code.
+    k : int, optional
+        The sample whose step left; None: ``state`` (the trimmed start) is outside already.
+    T : float, optional
+        Sampling period (s), with ``k``.
+    de : str, optional
+        The sample's δE, formatted with its units, with ``k``.
+
+    Returns
+    -------
+    str
+    """
+    if k is None:
+        return f"{state} is outside {domain}: {reason}"
+    return (f"{state} left {domain} during sample k = {k} (t = {k * T:.1f}–{(k + 1) * T:.1f} s) "
+            f"with δE = {de}: {reason}")  # fmt: skip
 
 
 def _runs(mask):
@@ -201,10 +247,9 @@ def check_feasibility(result, infeasible_run, on_infeasible="warn"):
     if found and result.status == "ok":
         result.status = "infeasible"
     if on_infeasible == "error":
-        if result.status == "failed":
-            raise SimulationFailure(result.failure_step, f"nominal control: {result.failure}")
+        result.raise_if_failed()
         if found:
-            raise SimulationFailure(found[0][0], f"nominal control: {found[0][1]}")
+            raise nominal_failure(found[0][0], found[0][1])
     for msg in result.warnings:
         warnings.warn(f"nominal control: {msg}", RuntimeWarning, stacklevel=3)
     return result

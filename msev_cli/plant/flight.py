@@ -14,7 +14,6 @@ from collections.abc import Mapping
 import numpy as np
 
 from .. import state as st
-from ..errors import SimulationFailure
 from ..validators import as_float, as_int, as_mapping
 from .loop import LoopPlant
 
@@ -102,8 +101,7 @@ def prepare_stages(config, nominal_of, prior_of):
 
     traj = Trajectory.from_config(config["trajectory"])
     nominal, hit, key = nominal_of(traj)
-    if nominal.status == "failed":
-        raise SimulationFailure(nominal.failure_step or 0, f"nominal control: {nominal.failure}")
+    nominal.raise_if_failed()
     theta, tau, points, prior_hit = prior_of(traj, nominal, key)
     return {"trajectory": traj, "nominal": nominal, "nominal_hit": hit, "theta_prior": theta,
             "time_constant": tau, "points": points, "prior_hit": prior_hit}  # fmt: skip

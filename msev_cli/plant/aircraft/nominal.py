@@ -2,9 +2,10 @@
 sample (Fig. 2), and its cache key.
 
 The optimisers are those of :mod:`msev_cli.nominal.search`, run on the compiled cost of
-:mod:`msev_cli.plant.aircraft.nominal_kernels`, whose argument order the searches here keep (their
-own settings, then the prediction arguments ``t0, x0, params, T, n_sub, horizon`` and the
-trajectory ``table, mode``).
+:mod:`msev_cli.plant.aircraft.nominal_kernels`. The searches here take their own settings, then
+the kernels' prediction arguments ``t0, x0, params, T, n_sub, horizon`` and trajectory ``table,
+mode`` as one named tuple, a :class:`Prediction`, in the kernels' order
+(``deflection_cost(de, *prediction)``).
 
 :func:`compute_nominal` is the entry point for plain arguments (a notebook, a test, a benchmark):
 it validates them once. :func:`run_search` trusts validated ones (the run schema's, through
@@ -14,12 +15,14 @@ it validates them once. :func:`run_search` trusts validated ones (the run schema
 from __future__ import annotations
 
 import hashlib
+from typing import NamedTuple
 
 import numpy as np
 
 from ... import state as _st
 from ...cache import code_fingerprint, module_sources
-from ...nominal.result import check_feasibility, finished_result
+from ...failures import domain_reason
+from ...nominal.result import check_feasibility, domain_left, finished_result
 from ...nominal.search import (
     bounded_search_cost,
     fminbound_cost,
@@ -32,6 +35,7 @@ from . import integrate as _integrate
 from .nominal_kernels import deflection_cost, secant_search, snap_to_bound
 
 __all__ = [
+    "Prediction",
     "bounded_search",
     "cache_key",
     "compute_nominal",
@@ -42,7 +46,58 @@ __all__ = [
 ]
 
 
-def fminbound(a, b, xatol, maxfun, t0, x0, params, T, n_sub, horizon, table, mode):
+#: The domain that a nominal state leaves, in the failure's text.
+DOMAIN = "the aircraft's domain"
+
+
+class Prediction(NamedTuple):
+    """The prediction of eq. (31) at one sample and the trajectory: the arguments of the compiled
+    cost :func:`~msev_cli.plant.aircraft.nominal_kernels.deflection_cost` after δE, in its order,
+    so that ``deflection_cost(de, *prediction)``.
+
+    Attributes
+    ----------
+    t0 : float
+        kT (s).
+    x0 : ndarray, shape (12,)
+        The nominal state at ``t0``.
+    params : ndarray
+        The aircraft's parameter vector.
+    T : float
+        Sampling period (s).
+    n_sub : int
+        Steps of the plant's integrator per period of the prediction.
+    horizon : int
+        N.
+    table, mode
+        The trajectory, from :meth:`msev_cli.trajectory.Trajectory.table` and ``.mode``.
+    """
+
+    t0: float
+    x0: np.ndarray
+    params: np.ndarray
+    T: float
+    n_sub: int
+    horizon: int
+    table: object
+    mode: object
+
+
+def _cost_and_snap(prediction, lo, hi, snap):
+    """The compiled cost ``cost(δE)`` of ``prediction`` and its snap to a bound
+    ``snap_fn(de, f) -> (de, f, nfev)`` (:func:`~msev_cli.plant.aircraft.nominal_kernels.snap_to_bound`),
+    for the optimisers of :mod:`msev_cli.nominal.search`."""
+
+    def cost(de):
+        return deflection_cost(de, *prediction)
+
+    def snap_fn(de, f):
+        return snap_to_bound(de, f, lo, hi, snap, *prediction)
+
+    return cost, snap_fn
+
+
+def fminbound(a, b, xatol, maxfun, prediction):
     """Brent's bounded minimisation of the cost of eq. (31) over δE in [a, b].
 
     :func:`fminbound_cost` on the compiled :func:`~msev_cli.plant.aircraft.nominal_kernels.deflection_cost`.
@@ -55,9 +110,8 @@ def fminbound(a, b, xatol, maxfun, t0, x0, params, T, n_sub, horizon, table, mod
         Tolerance on δE (rad).
     maxfun : int
         Largest number of iterations.
-    t0, x0, params, T, n_sub, horizon, table, mode
-        The prediction and the trajectory, as in
-        :func:`~msev_cli.plant.aircraft.nominal_kernels.deflection_cost`.
+    prediction : Prediction
+        The prediction and the trajectory.
 
     Returns
     -------
@@ -71,14 +125,12 @@ def fminbound(a, b, xatol, maxfun, t0, x0, params, T, n_sub, horizon, table, mod
     """
 
     def cost(de):
-        return deflection_cost(de, t0, x0, params, T, n_sub, horizon, table, mode)
+        return deflection_cost(de, *prediction)
 
     return fminbound_cost(cost, a, b, xatol, maxfun)
 
 
-def bounded_search(
-    guess, lo, hi, window, xatol, maxfun, snap, t0, x0, params, T, n_sub, horizon, table, mode
-):
+def bounded_search(guess, lo, hi, window, xatol, maxfun, snap, prediction):
     """Eq. (31) at one sample by the warm-started bounded method.
 
     :func:`bounded_search_cost` on the compiled cost of the aircraft, with the compiled
@@ -96,7 +148,7 @@ def bounded_search(
         As in :func:`fminbound`.
     snap : float
         As in :func:`~msev_cli.plant.aircraft.nominal_kernels.snap_to_bound`.
-    t0, x0, params, T, n_sub, horizon, table, mode
+    prediction : Prediction
         As in :func:`fminbound`.
 
     Returns
@@ -108,62 +160,45 @@ def bounded_search(
     npen : int
         Evaluations whose prediction left the plant's domain.
     """
-    args = (t0, x0, params, T, n_sub, horizon, table, mode)
-
-    def cost(de):
-        return deflection_cost(de, *args)
-
-    def snap_fn(de, f):
-        return snap_to_bound(de, f, lo, hi, snap, *args)
-
+    cost, snap_fn = _cost_and_snap(prediction, lo, hi, snap)
     return bounded_search_cost(cost, guess, lo, hi, window, xatol, maxfun, snap_fn)
 
 
-def _nelder_mead(cfg, guess, t0, x0, params, T, n_sub, horizon, table, mode):
+def _nelder_mead(cfg, guess, prediction):
     """Eq. (31) at one sample by Nelder–Mead: :func:`nelder_mead_cost` on the aircraft's
     compiled cost. Returns ``(de, f, nfev, npen)`` as :func:`bounded_search` does."""
-    args = (t0, x0, params, T, n_sub, horizon, table, mode)
     lo, hi = cfg["bounds"]
-
-    def cost(de):
-        return deflection_cost(de, *args)
-
-    def snap_fn(de, f):
-        return snap_to_bound(de, f, lo, hi, cfg["snap"], *args)
-
+    cost, snap_fn = _cost_and_snap(prediction, lo, hi, cfg["snap"])
     return nelder_mead_cost(cfg, guess, cost, snap_fn)
 
 
-def _sample_search(cfg, params, T, n_pred, horizon, table, mode):
+def _sample_search(cfg):
     """The search of one sample of eq. (31) for ``cfg["method"]``.
 
-    Returns ``search(t, x, guess, slope) -> (de, nfev, npen, slope)``: from the nominal state ``x``
-    at time ``t``, warm-started at ``guess`` (and, for ``secant``, the previous ``slope``), the
-    elevator, the cost evaluations, those that left the plant's domain, and the next slope.
-    ``secant`` falls back to ``bounded`` where it gives up.
+    Returns ``search(prediction, guess, slope) -> (de, nfev, npen, slope)``: from the
+    :class:`Prediction` of the sample (its nominal state and time), warm-started at ``guess``
+    (and, for ``secant``, the previous ``slope``), the elevator, the cost evaluations, those that
+    left the plant's domain, and the next slope. ``secant`` falls back to ``bounded`` where it
+    gives up.
     """
     lo, hi = cfg["bounds"]
     xatol, maxiter, snap = cfg["xatol"], cfg["maxiter"], cfg["snap"]
 
-    def bounded(t, x, guess, slope):
-        de, _, n, npen = bounded_search(
-            guess, lo, hi, cfg["window"], xatol, maxiter, snap, t, x, params, T, n_pred, horizon,
-            table, mode,
-        )  # fmt: skip
+    def bounded(prediction, guess, slope):
+        de, _, n, npen = bounded_search(guess, lo, hi, cfg["window"], xatol, maxiter, snap,
+                                        prediction)  # fmt: skip
         return de, n, npen, slope
 
-    def secant(t, x, guess, slope):
-        de, _, n, slope, converged = secant_search(
-            guess, slope, lo, hi, xatol, maxiter, snap, t, x, params, T, n_pred, horizon, table,
-            mode,
-        )  # fmt: skip
+    def secant(prediction, guess, slope):
+        de, _, n, slope, converged = secant_search(guess, slope, lo, hi, xatol, maxiter, snap,
+                                                   *prediction)  # fmt: skip
         if converged:
             return de, n, 0, slope
-        de, n2, npen, _ = bounded(t, x, guess, slope)
+        de, n2, npen, _ = bounded(prediction, guess, slope)
         return de, n + n2, npen, slope
 
-    def nelder_mead(t, x, guess, slope):
-        de, _, n, npen = _nelder_mead(cfg, guess, t, x, params, T, n_pred, horizon, table, mode)
+    def nelder_mead(prediction, guess, slope):
+        de, _, n, npen = _nelder_mead(cfg, guess, prediction)
         return de, n, npen, slope
 
     return {"bounded": bounded, "secant": secant, "nelder-mead": nelder_mead}[cfg["method"]]
@@ -279,11 +314,13 @@ def run_search(aircraft, trajectory, T, samples, horizon, cfg, progress=False):
     slope = np.nan  # secant: estimated by a finite difference at the first sample
     code0 = int(_integrate.domain_error(x0, params))
     fail_k, code = (0, code0) if code0 else (-1, 0)
-    search = _sample_search(cfg, params, T, n_pred, N, table, mode)
+    search = _sample_search(cfg)
+    sample = Prediction(0.0, x0, params, T, n_pred, N, table, mode)
     wind = np.zeros(3)
     with progress_bar(K, progress, f"nominal N={N}") as bar:
         for k in range(K if fail_k < 0 else 0):
-            de, evals[k], npen, slope = search(k * T, xs[k], guess, slope)
+            prediction = sample._replace(t0=k * T, x0=xs[k])
+            de, evals[k], npen, slope = search(prediction, guess, slope)
             limited[k] = npen > 0
             us[k, _st.DE] = de
             x_next = _integrate.step(k * T, xs[k], us[k], params, wind, T, n_sub)
@@ -296,15 +333,12 @@ def run_search(aircraft, trajectory, T, samples, horizon, cfg, progress=False):
             bar.update()
     failure = None
     if fail_k >= 0:
-        reason = _integrate.DOMAIN_REASONS.get(int(code), f"domain error code {int(code)}")
+        reason = domain_reason(_integrate.DOMAIN_REASONS, code)
         if code0:
-            failure = f"the initial (trimmed) state is outside the aircraft's domain: {reason}"
+            failure = domain_left("the initial (trimmed) state", DOMAIN, reason)
         else:
-            failure = (
-                f"the nominal state left the aircraft's domain during sample k = {fail_k} "
-                f"(t = {fail_k * T:.1f}–{(fail_k + 1) * T:.1f} s) with δE = "
-                f"{us[fail_k, _st.DE]:+.4f} rad: {reason}"
-            )
+            failure = domain_left("the nominal state", DOMAIN, reason, fail_k, T,
+                                  f"{us[fail_k, _st.DE]:+.4f} rad")  # fmt: skip
     return finished_result(xs, us, evals, limited, trajectory, T, N, cfg["method"], (lo, hi),
                            fail_k, bool(code0), failure)  # fmt: skip
 

@@ -25,7 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from ... import state as st
-from ...nominal.result import check_feasibility, finished_result
+from ...failures import domain_reason
+from ...nominal.result import check_feasibility, domain_left, finished_result
 from ...nominal.search import cost_search, progress_bar
 from ...nominal.store import load_or_compute, plain, search_key
 from .fdm import DOMAIN_REASONS, Flight
@@ -90,15 +91,12 @@ def run_search(section, trajectory, T, samples, horizon, cfg, progress=False):
             bar.update()
     failure = None
     if fail_k >= 0:
-        reason = DOMAIN_REASONS.get(int(code), f"domain error code {int(code)}")
+        reason = domain_reason(DOMAIN_REASONS, code)
         if code0:
-            failure = f"the trimmed {section['aircraft']} is outside plant.domain: {reason}"
+            failure = domain_left(f"the trimmed {section['aircraft']}", "plant.domain", reason)
         else:
-            failure = (
-                f"the nominal {section['aircraft']} left plant.domain during sample k = {fail_k} "
-                f"(t = {fail_k * T:.1f}–{(fail_k + 1) * T:.1f} s) with δE = "
-                f"{us[fail_k, st.DE]:+.4f}: {reason}"
-            )
+            failure = domain_left(f"the nominal {section['aircraft']}", "plant.domain", reason,
+                                  fail_k, T, f"{us[fail_k, st.DE]:+.4f}")  # fmt: skip
     return finished_result(xs, us, evals, limited, trajectory, T, N, cfg["method"], (lo, hi),
                            fail_k, bool(code0), failure)  # fmt: skip
 
