@@ -19,7 +19,9 @@ Search
     ``minimize_scalar(method="bounded")``, over a window of half-width ``window`` around the
     previous sample's solution; if the optimum lands on an edge of the window that is not a
     bound, again over the full bounds. ``method="secant"``: a bounded secant iteration on the
-    signed deflection from the previous solution and slope, with ``bounded`` as its fallback.
+    signed deflection from the previous solution and slope, with ``bounded`` as its fallback;
+    its rules are :mod:`~msev_cli.nominal.secant`'s compiled step, which each plant drives on
+    its own deflection.
     ``method="nelder-mead"`` (the paper's choice): :func:`scipy.optimize.minimize` with
     ``method="Nelder-Mead"`` and bounds, from the previous solution with an initial simplex of
     width ``simplex_step``. Every method ends with the same check: a solution within ``snap`` of

@@ -128,52 +128,25 @@ def nelder_mead_cost(cfg, guess, cost, snap_fn):
 
 
 def secant_search_cost(deflection, guess, slope, lo, hi, xatol, maxfun, snap_fn):
-    """The bounded secant iteration of :func:`~msev_cli.plant.aircraft.nominal_kernels.secant_search`, for a
-    Python ``deflection(δE)`` (NaN outside the domain) instead of the compiled one.
+    """The bounded secant iteration of :mod:`msev_cli.nominal.secant` for a Python
+    ``deflection(δE)`` (m; NaN outside the domain), as the aircraft's compiled
+    :func:`~msev_cli.plant.aircraft.nominal_kernels.secant_search` runs it on its compiled one.
 
-    The same steps and stopping rules, operation for operation (``tests/test_jsbsim.py`` checks
-    that both give the same bits on the aircraft); the compiled kernel stays the aircraft's, for
-    speed. ``snap_fn(de, f) -> (de, f, nfev)`` snaps the solution to a bound. Returns ``(de, f,
-    nfev, slope, converged)`` as the kernel does.
+    Both drive the same compiled step (:func:`~msev_cli.nominal.secant.secant_tell`), so they
+    take the same steps and stop by the same rules (``tests/test_jsbsim.py`` checks that both
+    give the same bits on the aircraft). ``snap_fn(de, f) -> (de, f, nfev)`` snaps the solution
+    to a bound. Returns ``(de, f, nfev, slope, converged)`` as the kernel does.
     """
-    a = guess
-    ea = deflection(a)
-    n = 1
-    ok = np.isfinite(ea)
-    s = slope
-    if ok and not (np.isfinite(s) and s != 0.0):
-        h = 1e-3 if a + 1e-3 <= hi else -1e-3
-        eh = deflection(a + h)
-        n += 1
-        s = (eh - ea) / h
-        ok = np.isfinite(s) and s != 0.0
-    best, ebest = a, ea
-    converged = False
-    while ok and n < maxfun:
-        b = a - ea / s
-        b = min(max(b, lo), hi)
-        if b == a:  # clipped onto the bound it starts from: the root lies beyond it
-            converged = True
-            break
-        eb = deflection(b)
-        n += 1
-        if not np.isfinite(eb):
-            ok = False
-            break
-        if abs(eb) <= abs(ebest):
-            best, ebest = b, eb
-        if abs(b - a) <= xatol:
-            converged = True
-            break
-        s_new = (eb - ea) / (b - a)
-        if not np.isfinite(s_new) or s_new == 0.0 or s_new * s < 0.0:
-            ok = False
-            break
-        s = s_new
-        a, ea = b, eb
-    if not converged:
-        return best, ebest * ebest, n, np.nan, False
-    de, f, n3 = snap_fn(best, ebest * ebest)
+    from .secant import ASK, CONVERGED, secant_result, secant_start, secant_tell
+
+    state, de = secant_start(float(guess), float(slope))
+    status = ASK
+    while status == ASK:
+        status, de = secant_tell(state, float(deflection(de)), lo, hi, xatol, maxfun)
+    best, f, n, s = secant_result(state)
+    if status != CONVERGED:
+        return best, f, n, np.nan, False
+    de, f, n3 = snap_fn(best, f)
     return de, f, n + n3, s, True
 
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from ... import state as _st
 from ...nominal.search import PENALTY
+from ...nominal.secant import ASK, CONVERGED, secant_result, secant_start, secant_tell
 from ...trajectory.path import z_nom_eval
 from . import integrate as _integrate
 
@@ -149,15 +150,14 @@ def snap_to_bound(de, f, lo, hi, snap, t0, x0, params, T, n_sub, horizon, table,
 def secant_search(
     guess, slope, lo, hi, xatol, maxfun, snap, t0, x0, params, T, n_sub, horizon, table, mode
 ):  # fmt: skip
-    """Eq. (31) at one sample by a bounded secant iteration on the signed deflection (compiled).
+    """Eq. (31) at one sample by the bounded secant iteration on the signed deflection (compiled).
 
-    Where the deflection e(δE) = Z((k+N)T) − Z_nom((k+N)T) is monotone in δE, the minimiser of e²
-    over [lo, hi] is the root of e, or the bound nearest to it. From ``guess`` the iteration takes
-    secant steps clipped to the bounds, the first with ``slope`` (de/dδE at the previous sample),
-    and stops when a step is at most ``xatol`` or when it is clipped onto the bound it starts
-    from. It gives up (``converged`` false; the caller falls back to
-    :func:`msev_cli.nominal.search.bounded_search`) when the slope is not usable, changes sign
-    (e is not monotone there), a prediction leaves the domain, or ``maxfun`` is reached.
+    The iteration of :mod:`msev_cli.nominal.secant` (:func:`~msev_cli.nominal.secant.secant_tell`)
+    on :func:`deflection`: from ``guess``, secant steps clipped to the bounds, the first with
+    ``slope``, until a step is at most ``xatol`` or is clipped onto the bound it starts from. It
+    gives up (``converged`` false; the caller falls back to the bounded method) when the slope is
+    not usable, changes sign (e is not monotone there), a prediction leaves the domain, or
+    ``maxfun`` is reached.
 
     Parameters
     ----------
@@ -187,46 +187,15 @@ def secant_search(
     converged : bool
         False when the iteration gave up; ``de``, ``f`` are then not a solution.
     """
-    a = guess
-    ea = deflection(a, t0, x0, params, T, n_sub, horizon, table, mode)
-    n = 1
-    ok = np.isfinite(ea)
-    s = slope
-    if ok and not (np.isfinite(s) and s != 0.0):
-        h = 1e-3 if a + 1e-3 <= hi else -1e-3
-        eh = deflection(a + h, t0, x0, params, T, n_sub, horizon, table, mode)
-        n += 1
-        s = (eh - ea) / h
-        ok = np.isfinite(s) and s != 0.0
-    best, ebest = a, ea
-    converged = False
-    while ok and n < maxfun:
-        b = a - ea / s
-        b = min(max(b, lo), hi)
-        if b == a:  # clipped onto the bound it starts from: the root lies beyond it
-            converged = True
-            break
-        eb = deflection(b, t0, x0, params, T, n_sub, horizon, table, mode)
-        n += 1
-        if not np.isfinite(eb):
-            ok = False
-            break
-        if abs(eb) <= abs(ebest):
-            best, ebest = b, eb
-        if abs(b - a) <= xatol:
-            converged = True
-            break
-        s_new = (eb - ea) / (b - a)
-        if not np.isfinite(s_new) or s_new == 0.0 or s_new * s < 0.0:
-            ok = False
-            break
-        s = s_new
-        a, ea = b, eb
-    if not converged:
-        return best, ebest * ebest, n, np.nan, False
-    de, f, n3 = snap_to_bound(
-        best, ebest * ebest, lo, hi, snap, t0, x0, params, T, n_sub, horizon, table, mode
-    )
+    state, de = secant_start(guess, slope)
+    status = ASK
+    while status == ASK:
+        e = deflection(de, t0, x0, params, T, n_sub, horizon, table, mode)
+        status, de = secant_tell(state, e, lo, hi, xatol, maxfun)
+    best, f, n, s = secant_result(state)
+    if status != CONVERGED:
+        return best, f, n, np.nan, False
+    de, f, n3 = snap_to_bound(best, f, lo, hi, snap, t0, x0, params, T, n_sub, horizon, table, mode)
     return de, f, n + n3, s, True
 
 
