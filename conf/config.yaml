@@ -21,6 +21,7 @@ horizon: 4             # N, prediction horizon of the nominal control, eq. (31)
 progress: true         # progress bars on a terminal (always quiet when output is not a terminal)
 cache_dir: runs/.cache # nominal-control cache
 resume: false          # skip a job whose directory already holds a complete log of the same config
+overwrite: false       # let a run replace the logs of its directory (else msev refuses a used one)
 log: full              # full: every dataset; light: the metrics and the series of the report's figures
 montecarlo:            # many seeds in one job, on warm workers: msev run montecarlo.seeds=1000
   seeds: 0             # how many, from `seed` on; 0: one run
@@ -44,17 +45,19 @@ prior:                 # the prior ARMAX model, identified offline from the mode
 
 hydra:
   callbacks:
+    dirs:                # first: claims the run's or the sweep's directory before Hydra writes
+      _target_: msev_cli.cli.sweep.OutputDirectories
     summary:
       _target_: msev_cli.cli.sweep.SweepSummary
   job:
     chdir: false
     config:
-      override_dirname:
+      override_dirname:  # a job's directory name: the keys the command line sweeps (docs/sweeps.md)
         kv_sep: "="
         item_sep: ","
-        exclude_keys: [resume, progress, cache_dir, montecarlo.jobs]
+        exclude_keys: [resume, overwrite, progress, cache_dir, montecarlo.jobs]  # never in it
   run:
     dir: runs/${now:%Y-%m-%d_%H-%M-%S}
   sweep:
     dir: runs/multirun/${now:%Y-%m-%d_%H-%M-%S}
-    subdir: ${hydra.job.override_dirname}
+    subdir: ${msev_job_dir:${hydra.job.override_dirname}}  # a hash beyond 120 bytes

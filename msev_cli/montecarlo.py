@@ -36,9 +36,9 @@ from pathlib import Path
 
 __all__ = ["run_seeds", "seed_config", "seed_dir"]
 
-#: The keys that a seed's log does not depend on, aside for ``resume=true`` (those of
-#: ``hydra.job.config.override_dirname.exclude_keys``).
-IGNORED = ("resume", "progress", "cache_dir")
+#: The keys that a seed's log does not depend on, aside for ``resume=true`` (those that
+#: conf/config.yaml leaves out of job directory names, ``montecarlo.jobs`` aside).
+IGNORED = ("resume", "overwrite", "progress", "cache_dir")
 
 
 def seed_config(config, seed):

@@ -33,7 +33,7 @@ __all__ = ["KEYS", "RESIDUALS", "check_keys", "is_hydra_key", "top_level_keys", 
 #: sections (``SECTIONS`` of its module). ``paper`` belongs to ``+experiment=paper``.
 RUN_KEYS = {
     "T", "samples", "seed", "cases", "horizon", "progress", "cache_dir", "resume", "max_error",
-    "noise", "plant", "truth", "model", "controller", "paper", "log", "montecarlo",
+    "noise", "plant", "truth", "model", "controller", "paper", "log", "montecarlo", "overwrite",
 }  # fmt: skip
 
 #: Every key of the sections checked here, per section (``controller`` is the registry's).
@@ -146,6 +146,7 @@ def validate(cfg: Mapping) -> dict:
     out["horizon"] = as_int("horizon", cfg.get("horizon"), 1)
     out["progress"] = as_bool("progress", cfg.get("progress", False))
     out["resume"] = as_bool("resume", cfg.get("resume", False))
+    out["overwrite"] = as_bool("overwrite", cfg.get("overwrite", False))
     out["log"] = as_choice("log", cfg.get("log", "full"), LOG_LEVELS)
     out["montecarlo"] = _validate_montecarlo(cfg.get("montecarlo"))
     out["model"] = model = _validate_model(cfg.get("model"))

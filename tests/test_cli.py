@@ -49,14 +49,12 @@ def test_default_run_dir_is_runs_timestamp(tmp_path, msev):
     assert len(logs) == 1 and logs[0].parent.name[:4].isdigit()
 
 
-def test_multirun_names_job_directories_by_their_overrides(tmp_path, msev):
+def test_multirun_names_job_directories_by_their_swept_overrides(tmp_path, msev):
     proc = msev("run", "-m", *SMALL[:2], "model.order=1,2", "seed=3,4", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     jobs = sorted(p.parent.name for p in (tmp_path / "runs" / "multirun").glob("*/*/log.h5"))
-    # Hydra's override_dirname: every override of the job, sorted by key
-    assert jobs == [
-        f"model.order={n},plant=armax,samples=50,seed={s}" for n in (1, 2) for s in (3, 4)
-    ]
+    # Hydra's override_dirname of the keys swept, sorted by key (docs/sweeps.md)
+    assert jobs == [f"model.order={n},seed={s}" for n in (1, 2) for s in (3, 4)]
 
 
 def test_a_bad_value_in_one_sweep_job_stops_the_sweep_before_any_work(tmp_path, msev):
@@ -144,7 +142,7 @@ def test_a_run_ends_with_a_table_of_its_cases_and_a_sweep_with_its_jobs(tmp_path
     out = sweep.stdout.split("\n")
     head = next(line for line in out if line.startswith("job "))
     assert head.split()[1:] == ["adaptive", "fixed", "open_loop"]
-    jobs = [line.split() for line in out if line.startswith("model.order=2")]
+    jobs = [line.split() for line in out if line.startswith("seed=")]
     assert len(jobs) == 2
     for cells in jobs:
         log = read_log(tmp_path / "sw" / cells[0] / "log.h5", data="metrics")

@@ -46,6 +46,7 @@ KEYS = {
     "progress": "progress bars on a terminal",
     "cache_dir": "where the nominal control and the prior model are cached",
     "resume": "skip a job whose directory already holds a complete log",
+    "overwrite": "let a run replace the logs of its directory (else refused)",
     "log": "full, or light: the metrics and the series of the figures",
     "montecarlo.seeds": "N seeds from `seed` on in one job, on warm workers",
     "montecarlo.jobs": "worker processes of montecarlo.seeds (-1: every core)",

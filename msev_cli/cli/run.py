@@ -1,8 +1,10 @@
 """``msev run``: the Hydra application, and ``msev rerun``.
 
-:func:`cmd_run` checks every job (:func:`msev_cli.cli.compose.prevalidate`) and the output
-directory before any work, then hands over to Hydra, whose task function :func:`_task` calls the
-plain :func:`msev_cli.simulate.execute`.
+:func:`cmd_run` checks every job (:func:`msev_cli.cli.compose.prevalidate`) and that the output
+directory can be written before any work, then hands over to Hydra. Hydra's callback
+:class:`~msev_cli.cli.sweep.OutputDirectories` claims the run's or the sweep's directory before
+Hydra writes into it; the task function :func:`_task` calls the plain
+:func:`msev_cli.simulate.execute`.
 """
 
 from __future__ import annotations
@@ -15,7 +17,17 @@ import sys
 from .. import __version__
 from ..errors import ConfigError, MsevError
 from .compose import CONFIG_MODULE, expand_overrides, first_line, prevalidate
-from .sweep import LAUNCHER_MODULES, state, sweep_stopped
+from .sweep import (
+    LAUNCHER_MODULES,
+    JobDirectoryTaken,
+    claim_job_dir,
+    claim_run_dir,
+    naming_override,
+    release_job_dir,
+    release_locks,
+    state,
+    sweep_stopped,
+)
 
 __all__ = ["cmd_rerun", "cmd_run", "fail", "rerun_parser"]
 
@@ -29,18 +41,40 @@ def fail(message, code=2):
 
 
 def _task(cfg):
-    """Hydra task function: validate, simulate, write the log. One line of outcome."""
+    """Hydra task function: validate, simulate, write the log. One line of outcome.
+
+    A sweep job first takes its directory (:func:`~msev_cli.cli.sweep.claim_job_dir`); a single
+    run took it before Hydra wrote into it (:class:`~msev_cli.cli.sweep.OutputDirectories`).
+    """
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
     from omegaconf import OmegaConf
 
-    from ..log import holds_complete_log
-    from ..schema import validate
-    from ..simulate import execute
-
     hc = HydraConfig.get()
     multirun = hc.mode == RunMode.MULTIRUN
     plain = OmegaConf.to_container(cfg, resolve=True)
+    if not multirun:
+        return _run_job(plain, hc, multirun)
+    out_dir = hc.runtime.output_dir
+    try:
+        claim_job_dir(out_dir, resume=plain.get("resume") is True)
+    except JobDirectoryTaken as exc:
+        if state["sweep_dir"] is None:
+            raise  # a launcher's worker: the sweep's process reports it (cmd_run)
+        print(f"msev: {exc}", file=sys.stderr)  # this process runs the sweep: stop it here
+        sys.exit(2)
+    try:
+        return _run_job(plain, hc, multirun)
+    finally:
+        release_job_dir(out_dir)
+
+
+def _run_job(plain, hc, multirun):
+    from ..log import holds_complete_log
+    from ..montecarlo import IGNORED
+    from ..schema import validate
+    from ..simulate import execute
+
     try:
         config = validate(plain)
     except ConfigError as exc:
@@ -57,9 +91,8 @@ def _task(cfg):
         sys.exit(2)
     progress = config["progress"] and sys.stderr.isatty()
     overrides = list(hc.overrides.task)
-    # the keys left out of a job's directory name do not change its results either
-    ignore = set(hc.job.config.override_dirname.exclude_keys)
-    if config.get("resume") and holds_complete_log(hc.runtime.output_dir, config, ignore):
+    # the keys that do not change a run's results (resume, overwrite, progress, cache_dir)
+    if config.get("resume") and holds_complete_log(hc.runtime.output_dir, config, IGNORED):
         log.info("msev: skipped %s: a complete log with this config exists", hc.runtime.output_dir)
         return "complete"
     if config["montecarlo"]["seeds"]:
@@ -197,30 +230,47 @@ def cmd_run(args):
     shown = {"--cfg", "-c", "--info", "-i"}.intersection(args)
     if multirun and shown:
         return fail(f"-m cannot be combined with {sorted(shown)[0]}: Hydra runs one mode at a time")
+    naming = None
     if not passthrough.intersection(args):
         error = prevalidate(overrides) or _output_dir_problem(args)
         if error:
             return fail(error.removeprefix("msev: "))
         _skip_sweeper_recomposition()
-    sys.argv = ["msev run", *args]
+        # a sweep's jobs are named by the keys it sweeps (docs/sweeps.md)
+        naming = naming_override(overrides) if multirun else None
+    sys.argv = ["msev run", *args, *([naming] if naming else [])]
     state.update(sweep_failed=False, sweep_dir=None)
-    if not multirun or os.environ.get("HYDRA_FULL_ERROR"):
+    try:
+        return _launch(overrides, multirun)
+    finally:
+        release_locks()  # of the run's or the sweep's directory (OutputDirectories)
+
+
+def _launch(overrides, multirun):
+    """Hand over to Hydra; the exit code."""
+    if not multirun or os.environ.get("HYDRA_FULL_ERROR") == "1":  # Hydra's own test of it
         _hydra_app()()
         return 1 if state["sweep_failed"] else 0
     # Let an exception of the launcher reach this function instead of Hydra's traceback printer.
+    previous = os.environ.get("HYDRA_FULL_ERROR")
     os.environ["HYDRA_FULL_ERROR"] = "1"
     try:
         _hydra_app()()
     except KeyboardInterrupt:
         sweep_stopped("interrupted", len(expand_overrides(overrides)))
         return 130
+    except JobDirectoryTaken as exc:  # raised by a job in a launcher's worker
+        return fail(f"the sweep stopped: {exc}")
     except Exception as exc:
         if not type(exc).__module__.startswith(LAUNCHER_MODULES):
             raise
         sweep_stopped(first_line(exc), len(expand_overrides(overrides)))
         return 1
     finally:
-        del os.environ["HYDRA_FULL_ERROR"]
+        if previous is None:
+            del os.environ["HYDRA_FULL_ERROR"]
+        else:
+            os.environ["HYDRA_FULL_ERROR"] = previous
     return 1 if state["sweep_failed"] else 0
 
 
@@ -241,6 +291,8 @@ def rerun_parser():
     )
     parser.add_argument("path", metavar="PATH", help="a log.h5 or the run directory holding it")
     parser.add_argument("--out", metavar="DIR", help="output directory (default: PATH-rerun)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace the log that DIR holds (else msev refuses it)")  # fmt: skip
     return parser
 
 
@@ -268,7 +320,11 @@ def cmd_rerun(args):
         return fail(f"{paths[0]}: stored {exc}")
     out = Path(opts.out) if opts.out else paths[0].parent.with_name(paths[0].parent.name + "-rerun")
     overrides = list(old.attrs.get("overrides", []))
-    path, status, error = execute(config, out, sys.stderr.isatty(), overrides)
+    claim_run_dir(out, overwrite=opts.overwrite, key="--out")
+    try:
+        path, status, error = execute(config, out, sys.stderr.isatty(), overrides)
+    finally:
+        release_locks()
     print(f"msev: wrote {path} ({status}{': ' + error if error else ''})", file=sys.stderr)
     return 0 if status == "complete" else 1
 
