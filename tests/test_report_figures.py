@@ -169,6 +169,45 @@ def test_fig14_linearised_solid_armax_dashed_non_finite_as_gaps(logs, h5):
     assert "second-order ARMAX model (dashed)" in title(fig)  # n = 2 in this log
 
 
+def test_fig14_names_no_linearised_line_when_the_linearisation_failed_everywhere(tmp_path):
+    # issue 23 §6: the f16's Fig. 14 named the linearised line that was not drawn
+    import h5py
+
+    path = aircraft_log(tmp_path / "nolin", horizon=4, order=2, K=K)
+    with h5py.File(path, "r+") as f:
+        f["linearization/time_constant"][...] = np.nan
+
+    def labels(log_path):
+        legend = only_axes(F.fig14(read_log(log_path))).get_legend()
+        return [t.get_text() for t in legend.get_texts() if not t.get_text().startswith("trans")]
+
+    assert labels(path) == ["ARMAX model, n = 2"]
+    partial = aircraft_log(tmp_path / "somelin", horizon=4, order=2, K=K)
+    with h5py.File(partial, "r+") as f:  # one finite point is drawn, and named
+        f["linearization/time_constant"][1:] = np.nan
+    assert labels(partial) == ["linearised 12th-order model", "ARMAX model, n = 2"]
+
+
+def test_a_legend_names_no_series_that_is_not_drawn():
+    from matplotlib.figure import Figure
+
+    from msev_cli.report.figure_style import legend_above
+
+    ax = Figure().subplots()
+    ax.plot([0, 1], [np.nan, np.nan], label="all NaN")
+    ax.plot([np.nan, 1], [2.0, np.nan], label="no finite point")
+    ax.scatter([np.nan], [np.nan], label="no finite marker")
+    ax.plot([0, 1], [np.nan, 3.0], label="drawn")
+    ax.scatter([0], [1], label="marker")
+    ax.axhline(1.0, label="bound")
+    ax.axvspan(0, 1, label="band")
+    labels = [t.get_text() for t in legend_above(ax).get_texts()]
+    assert sorted(labels) == ["band", "bound", "drawn", "marker"]
+    empty = Figure().subplots()
+    empty.plot([0, 1], [np.nan, np.nan], label="all NaN")
+    assert legend_above(empty) is None
+
+
 def test_fig15_plots_the_v_component_of_the_gust(logs, h5):
     log = logs["turb"]
     ax = only_axes(F.fig15(log))

@@ -14,6 +14,7 @@ from __future__ import annotations
 import textwrap
 
 import matplotlib
+import numpy as np
 from matplotlib.figure import Figure
 
 __all__ = [
@@ -26,6 +27,7 @@ __all__ = [
     "add_note",
     "add_title",
     "caption",
+    "is_drawn",
     "legend_above",
     "new_figure",
     "styled",
@@ -157,11 +159,16 @@ def legend_above(ax, ncol=None, **kwargs):
     Returns
     -------
     matplotlib.legend.Legend or None
-        None when ``ax`` has no labelled artist.
+        None when ``ax`` has no labelled artist that is drawn.
+
+    A legend never names a series that is not drawn: a line or a set of markers without one
+    finite point (a series of NaN, such as a linearisation that failed everywhere) is left out
+    (:func:`is_drawn`).
     """
-    handles, labels = ax.get_legend_handles_labels()
-    if not handles:
+    pairs = [(h, t) for h, t in zip(*ax.get_legend_handles_labels(), strict=True) if is_drawn(h)]
+    if not pairs:
         return None
+    handles, labels = (list(v) for v in zip(*pairs, strict=True))
     if ncol is None:  # one row if the labels fit the width of a paper figure, else two
         chars = sum(len(text) + 4 for text in labels)
         ncol = len(handles) if chars <= LEGEND_CHARS else -(-len(handles) // 2)
@@ -169,6 +176,21 @@ def legend_above(ax, ncol=None, **kwargs):
         handles, labels, loc="lower left", bbox_to_anchor=(0.0, 1.01), borderaxespad=0.0,
         ncol=ncol, frameon=False, handlelength=1.8, columnspacing=1.2, **kwargs,
     )  # fmt: skip
+
+
+def is_drawn(artist):
+    """Whether ``artist`` shows data: a line with a point whose x and y are both finite, a
+    collection (markers) with a finite offset; any other artist (a band, a patch) is drawn."""
+    from matplotlib.collections import Collection
+    from matplotlib.lines import Line2D
+
+    if isinstance(artist, Line2D):
+        x, y = (np.asarray(v, dtype=float).ravel() for v in artist.get_data())
+        return bool(np.any(np.isfinite(x) & np.isfinite(y))) if x.size == y.size else True
+    if isinstance(artist, Collection):
+        offsets = np.asarray(artist.get_offsets(), dtype=float).reshape(-1, 2)
+        return bool(np.any(np.all(np.isfinite(offsets), axis=1)))
+    return True
 
 
 def styled(draw):

@@ -128,6 +128,7 @@ def build(config, progress=False):
     from importlib.metadata import version
 
     from ...disturbances import turbulence_factory
+    from .fdm import LINEARIZATION_METHOD
 
     ref = prepare(config, progress)
     turbulence = turbulence_factory(config["disturbance"], config["T"])
@@ -142,7 +143,7 @@ def build(config, progress=False):
         **attrs,
         "linearization": {
             "stride": int(config["plant"]["linearization"]["stride"]),
-            "method": "jsbsim.FGLinearization",
+            "method": LINEARIZATION_METHOD,
         },  # fmt: skip
         "jsbsim": {
             "aircraft": config["plant"]["aircraft"],

@@ -5,13 +5,17 @@ model and the linearised time constants of Fig. 14, cached next to the nominal c
   the first ``prior.samples`` samples of the nominal control plus a white elevator dither, and
   eq. (12) runs offline on that flight.
 - **The time constants**: the model flies the nominal control again; every
-  ``plant.linearization.stride`` samples a forked copy of it is linearised by JSBSim's own
-  ``FGLinearization`` (13 states: Vt, α, θ, q, the engine's state, β, φ, p, ψ, r, latitude,
-  longitude, altitude; inputs: throttle, aileron, elevator, rudder), with msev's inner loops and
-  the aircraft's flight-control system closed, as they are in the loop. The time constant of the
-  dominant mode that the elevator excites in the altitude
+  ``plant.linearization.stride`` samples a forked copy of it is linearised by msev's own
+  central differences of JSBSim's state derivative (:meth:`~.fdm.Flight.jacobian`: the
+  state of eq. (29), its longitudinal columns u, w, q, θ, Z and the elevator command, each side
+  of a difference restarted through JSBSim's initial conditions, with msev's inner loops and the
+  aircraft's flight-control system closed, as they are in the loop, the engines at their steady
+  state and the lateral states held). The time constant
+  of the dominant mode that the elevator excites in the altitude
   (:func:`msev_cli.time_constants.dominant_time_constant_continuous`) is held until the
   next point. Up to two linearisations run at a time (the machine's cores), beside the flight.
+  JSBSim's own ``FGLinearization`` is not used: at some states it never returns
+  (:data:`~.fdm.LINEARIZE_TIMEOUT`).
 """
 
 from __future__ import annotations
@@ -23,7 +27,13 @@ import numpy as np
 
 from ... import state as st
 
-__all__ = ["identify_prior", "linearized_time_constants", "load_or_compute", "replay"]
+__all__ = [
+    "identify_prior",
+    "linearized_time_constants",
+    "load_or_compute",
+    "replay",
+    "time_constant_of",
+]
 
 
 def replay(section, trajectory, T, elevator, on_sample=None):
@@ -58,16 +68,14 @@ def identify_prior(section, trajectory, T, nominal, order, samples, dither_std, 
 
 
 def time_constant_of(linearization):
-    """The dominant time constant [s] of a linearisation ``(A, B, x_names, u_names)`` from
-    the elevator (``DeCmd``) to the altitude (``Alt``); NaN for a failed one."""
+    """The dominant time constant [s] of a linearisation ``(A, b)`` (eq. 29's state, ``b`` of
+    the elevator command) from the elevator to the altitude Z; NaN for a failed one."""
     from ...time_constants import dominant_time_constant_continuous
 
     if linearization is None:
         return np.nan
-    A, B, x_names, u_names = linearization
-    return dominant_time_constant_continuous(
-        A, B, input_index=list(u_names).index("DeCmd"), output_index=list(x_names).index("Alt")
-    )
+    A, b = linearization
+    return dominant_time_constant_continuous(A, b, output_index=st.Z)
 
 
 def linearized_time_constants(section, trajectory, T, nominal, stride, jobs=None):
