@@ -48,8 +48,8 @@ AIRCRAFT ?=
 PAPER_ARGS = $(if $(filter jsbsim,$(PLANT)),plant=jsbsim $(if $(AIRCRAFT),plant.aircraft=$(AIRCRAFT)))
 PAPER_DIR = runs/paper$(if $(filter jsbsim,$(PLANT)),-jsbsim-$(or $(AIRCRAFT),c172x))
 
-paper:  ## the runs of the paper's figures 3-17 (conf/experiment/paper.yaml) into runs/paper/, and their report; PLANT=jsbsim AIRCRAFT=f16: on a JSBSim aircraft, into runs/paper-jsbsim-f16/
-	$(BIN)/msev run -m +experiment=paper $(PAPER_ARGS) hydra.sweep.dir=$(PAPER_DIR); rc=$$?; \
+paper:  ## the runs of the paper's figures 3-17 (conf/experiment/paper.yaml) into runs/paper/ (complete jobs kept: delete the folder to run all again), and their report; PLANT=jsbsim AIRCRAFT=f16: on a JSBSim aircraft, into runs/paper-jsbsim-f16/
+	$(BIN)/msev run -m +experiment=paper $(PAPER_ARGS) hydra.sweep.dir=$(PAPER_DIR) resume=true; rc=$$?; \
 	MPLBACKEND=Agg $(BIN)/msev report $(PAPER_DIR) || exit 1; \
 	for n in 03 04 05 06 07 08 09 10 11 12 13 14 15 16 17; do \
 	  ls $(PAPER_DIR)/report/fig$${n}_*.png >/dev/null 2>&1 || { echo "make paper: fig$$n missing"; exit 1; }; \
@@ -63,7 +63,7 @@ check-claims:  ## the paper's claims over 10 seeds, with the thresholds of docs/
 docs-numbers:  ## the tables of results in README.md and docs/ from fresh runs, rewritten between their <!-- numbers:NAME --> markers (bench/docs_numbers.py; 12 min on the 2 loaded cores); CHECK=1: write nothing, exit 1 if one is stale
 	$(BIN)/python bench/docs_numbers.py --jobs $(JOBS) $(if $(CHECK),--check)
 
-compare:  ## every controller, tuned, on the held-out seeds 100-119 (conf/experiment/compare.yaml), and its report
-	$(BIN)/msev run -m +experiment=compare hydra/launcher=joblib; rc=$$?; \
+compare:  ## every controller, tuned, on the held-out seeds 100-119 (conf/experiment/compare.yaml; complete jobs kept), and its report
+	$(BIN)/msev run -m +experiment=compare hydra/launcher=joblib resume=true; rc=$$?; \
 	MPLBACKEND=Agg $(BIN)/msev report runs/compare || exit 1; \
 	exit $$rc

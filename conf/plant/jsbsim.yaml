@@ -32,7 +32,7 @@ plant:
   thrust: {rule: null, gain: null, throttle_min: null, throttle_max: null}
   lateral: {enabled: null, k_phi: null, k_p: null, k_y: null, k_ydot: null, k_r: null, phi_cmd_max: null}
   domain: {min_airspeed: null, max_theta_deg: null, max_alpha_deg: null}
-  linearization: {stride: null}   # samples between two FGLinearization points (Fig. 14)
+  linearization: {stride: null}   # samples between two linearised points (Fig. 14)
 
   presets:
     # --- Cessna 172 (c172x), piston single. Trims at 45 m/s (87 KTAS) and 300 m with pitch
