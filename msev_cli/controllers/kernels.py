@@ -14,7 +14,6 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from ..estimation import EstimatorArgs
 from ..innovations import MAX_RADIUS, observer_form_into, stabilize_into
 
 __all__ = ["LawArgs", "rebuild_model", "single_input_gain", "state_feedback"]
@@ -29,7 +28,8 @@ class LawArgs(NamedTuple):
     Attributes
     ----------
     estimator : msev_cli.estimation.EstimatorArgs
-        Eq. (12).
+        Eq. (12). (Not imported here: the laws' kernels inline nothing of the estimator's, and
+        their cache depends on this module's imports, :mod:`msev_cli.cache`.)
     project_d : bool
         Project D̂ onto the stable polynomials.
     model_theta, phi, psi, gamma, d : ndarray
@@ -48,7 +48,7 @@ class LawArgs(NamedTuple):
         The gain M (n,) and the predicted state x̂(k) (n,).
     """
 
-    estimator: EstimatorArgs
+    estimator: tuple
     project_d: bool
     model_theta: np.ndarray
     phi: np.ndarray
