@@ -20,6 +20,7 @@ __all__ = [
     "fminbound_cost",
     "nelder_mead_cost",
     "progress_bar",
+    "receding_horizon",
     "secant_search_cost",
     "snap_cost",
 ]
@@ -199,3 +200,64 @@ def progress_bar(total, enabled, desc):
     stream = sys.stderr
     on = bool(enabled) and hasattr(stream, "isatty") and stream.isatty()
     return tqdm(total=total, desc=desc, unit="sample", disable=not on, leave=False, file=stream)
+
+
+def receding_horizon(samples, x0, guess, code0, search, advance, progress=False, desc="nominal"):
+    """Eq. (31) over K samples (Fig. 2) on any plant: at each sample k the search from the
+    nominal state x(kT), warm-started at the previous solution, then one sample of the plant
+    with it.
+
+    Parameters
+    ----------
+    samples : int
+        K.
+    x0 : ndarray
+        The initial (trimmed) nominal state.
+    guess : float
+        The first sample's starting point (rad): the trim elevator, within the bounds.
+    code0 : int
+        The plant's domain code of ``x0`` (0: inside; else nothing is searched).
+    search : callable
+        ``search(k, x, guess, slope) -> (de, nfev, npen, slope)``: the plant's search of one
+        sample (``slope`` NaN at the first, for the secant's finite difference).
+    advance : callable
+        ``advance(k, x, de) -> (code, x_next)``: the plant over sample k with δE = ``de``, and the
+        domain code of the state it reaches (0: inside).
+    progress : bool
+        A progress bar (:func:`progress_bar`).
+    desc : str
+        The bar's label.
+
+    Returns
+    -------
+    xs : ndarray, shape (K + 1, len(x0))
+        The nominal states; NaN from the sample after a failure on.
+    de : ndarray, shape (K,)
+        The elevator of each sample searched (0 after a failure).
+    evaluations : ndarray of int, shape (K,)
+    limited : ndarray of bool, shape (K,)
+        Whether a sample's search met the plant's domain.
+    fail_k, code : int
+        The sample whose end state left the domain (0 with ``code0``), or -1; its code.
+    """
+    K = samples
+    xs = np.full((K + 1, len(x0)), np.nan)
+    de_k = np.zeros(K)
+    evaluations = np.zeros(K, dtype=np.int64)
+    limited = np.zeros(K, dtype=np.bool_)
+    xs[0] = x0
+    slope = np.nan
+    fail_k, code = (0, code0) if code0 else (-1, 0)
+    with progress_bar(K, progress, desc) as bar:
+        for k in range(K if fail_k < 0 else 0):
+            de, evaluations[k], npen, slope = search(k, xs[k], guess, slope)
+            limited[k] = npen > 0
+            de_k[k] = de
+            code, x_next = advance(k, xs[k], de)
+            if code:
+                fail_k = k
+                break
+            xs[k + 1] = x_next
+            guess = de
+            bar.update()
+    return xs, de_k, evaluations, limited, fail_k, code

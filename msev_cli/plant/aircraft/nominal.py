@@ -27,7 +27,7 @@ from ...nominal.search import (
     bounded_search_cost,
     fminbound_cost,
     nelder_mead_cost,
-    progress_bar,
+    receding_horizon,
 )
 from ...nominal.settings import validate, validate_run
 from ...nominal.store import load_or_compute, plain, search_key
@@ -305,32 +305,26 @@ def run_search(aircraft, trajectory, T, samples, horizon, cfg, progress=False):
     x0, trim = trajectory.initial_trim(aircraft)
     lo, hi = cfg["bounds"]
 
-    xs = np.full((K + 1, 12), np.nan)
-    us = np.zeros((K, 3))
-    evals = np.zeros(K, dtype=np.int64)
-    limited = np.zeros(K, dtype=np.bool_)
-    xs[0] = x0
     guess = min(max(float(np.asarray(trim.u)[_st.DE]), lo), hi)
-    slope = np.nan  # secant: estimated by a finite difference at the first sample
     code0 = int(_integrate.domain_error(x0, params))
-    fail_k, code = (0, code0) if code0 else (-1, 0)
-    search = _sample_search(cfg)
+    sample_search = _sample_search(cfg)
     sample = Prediction(0.0, x0, params, T, n_pred, N, table, mode)
     wind = np.zeros(3)
-    with progress_bar(K, progress, f"nominal N={N}") as bar:
-        for k in range(K if fail_k < 0 else 0):
-            prediction = sample._replace(t0=k * T, x0=xs[k])
-            de, evals[k], npen, slope = search(prediction, guess, slope)
-            limited[k] = npen > 0
-            us[k, _st.DE] = de
-            x_next = _integrate.step(k * T, xs[k], us[k], params, wind, T, n_sub)
-            code = int(_integrate.domain_error(x_next, params))
-            if code:
-                fail_k = k
-                break
-            xs[k + 1] = x_next
-            guess = de
-            bar.update()
+
+    def search(k, x, guess, slope):
+        return sample_search(sample._replace(t0=k * T, x0=x), guess, slope)
+
+    def advance(k, x, de):
+        u = np.zeros(_st.N_INPUTS)
+        u[_st.DE] = de
+        x_next = _integrate.step(k * T, x, u, params, wind, T, n_sub)
+        return int(_integrate.domain_error(x_next, params)), x_next
+
+    xs, de, evals, limited, fail_k, code = receding_horizon(
+        K, x0, guess, code0, search, advance, progress, f"nominal N={N}"
+    )
+    us = np.zeros((K, _st.N_INPUTS))
+    us[:, _st.DE] = de
     failure = None
     if fail_k >= 0:
         reason = domain_reason(_integrate.DOMAIN_REASONS, code)

@@ -27,7 +27,7 @@ import numpy as np
 from ... import state as st
 from ...failures import domain_reason
 from ...nominal.result import check_feasibility, domain_left, finished_result
-from ...nominal.search import cost_search, progress_bar
+from ...nominal.search import cost_search, receding_horizon
 from ...nominal.store import load_or_compute, plain, search_key
 from .fdm import DOMAIN_REASONS, Flight
 
@@ -59,36 +59,31 @@ def run_search(section, trajectory, T, samples, horizon, cfg, progress=False):
     flight = model_flight(section, trajectory, T)
     table, mode = trajectory.table(), trajectory.mode
     lo, hi = cfg["bounds"]
-    xs = np.full((K + 1, st.N_STATES), np.nan)
-    us = np.zeros((K, st.N_INPUTS))
-    evals = np.zeros(K, dtype=np.int64)
-    limited = np.zeros(K, dtype=np.bool_)
-    xs[0] = flight.state()
     guess = min(max(flight.trim_inputs["elevator"], lo), hi)
-    slope = np.nan
     step = [0]
 
     def deflection(de):
         x, z = flight.predict(de, N)
         return z - z_nom_eval(table, mode, x, (step[0] + N) * T)
 
-    search = cost_search(cfg, deflection)
+    sample_search = cost_search(cfg, deflection)
+
+    def search(k, x, guess, slope):  # the deflection predicts from the flight's own state
+        step[0] = k
+        return sample_search(guess, slope)
+
+    def advance(k, x, de):
+        flight.set_elevator(de)
+        code = flight.advance(1)
+        return code, (None if code else flight.state())
+
     code0 = flight.domain_error()
-    fail_k, code = (0, code0) if code0 else (-1, 0)
-    with progress_bar(K, progress, f"nominal N={N} ({section['aircraft']})") as bar:
-        for k in range(K if fail_k < 0 else 0):
-            step[0] = k
-            de, evals[k], npen, slope = search(guess, slope)
-            limited[k] = npen > 0
-            us[k, st.DE] = de
-            flight.set_elevator(de)
-            code = flight.advance(1)
-            if code:
-                fail_k = k
-                break
-            xs[k + 1] = flight.state()
-            guess = de
-            bar.update()
+    xs, de, evals, limited, fail_k, code = receding_horizon(
+        K, flight.state(), guess, code0, search, advance, progress,
+        f"nominal N={N} ({section['aircraft']})",
+    )  # fmt: skip
+    us = np.zeros((K, st.N_INPUTS))
+    us[:, st.DE] = de
     failure = None
     if fail_k >= 0:
         reason = domain_reason(DOMAIN_REASONS, code)
