@@ -47,11 +47,14 @@ def _attrs(overrides, plant_kind):
 
 def aircraft_config(
     *, horizon=4, order=4, disturbance="none", seed=0, K=60, cases=CASES, kind="aircraft",
-    du_max=None, case_du_max=None,
+    du_max=None, case_du_max=None, name="aerosonde", aircraft=None,
 ):  # fmt: skip
     """A resolved config of the shape the aircraft runs store (``kind=None``: no ``plant.kind``);
-    ``du_max`` is ``controller.du_max``, ``case_du_max`` ``{case: bound}`` its ``case_overrides``."""
-    plant = {"kind": kind, "name": "aerosonde", "saturation": 0.25}
+    ``du_max`` is ``controller.du_max``, ``case_du_max`` ``{case: bound}`` its ``case_overrides``;
+    ``name`` is ``plant.name`` and ``aircraft``, unless None, ``plant.aircraft`` (a JSBSim run's)."""
+    plant = {"kind": kind, "name": name, "saturation": 0.25}
+    if aircraft is not None:
+        plant["aircraft"] = aircraft
     if kind is None:
         del plant["kind"]
     return {
@@ -95,6 +98,9 @@ def aircraft_log(
     du_max=None,
     case_du_max=None,
     transient=False,
+    plant_name="aerosonde",
+    aircraft=None,
+    input_units="rad",
 ):
     """Write a fake aircraft log to ``path`` (a file, or a directory that gets ``log.h5``).
 
@@ -110,6 +116,12 @@ def aircraft_log(
         ``controller.du_max`` and ``{case: bound}`` of ``controller.case_overrides``: each case's
         Δu is clipped at its bound (the override, else ``du_max``), and the clipped steps are
         counted in its ``events_du_clips``, as a run does.
+    plant_name, aircraft : str, str or None
+        The config's ``plant.name`` and ``plant.aircraft`` (None: no such key), as a JSBSim run
+        stores ``name: jsbsim, aircraft: f16``.
+    input_units : str
+        The units of the input datasets (``nominal/u``, ``u``, ``u_dev``, ``du``): ``rad``, or
+        ``1`` for JSBSim's normalised elevator command.
     transient : bool
         The estimates of every case start with a transient far larger than what follows: Θ̂ and
         the time constant are off by +50 and ×40 over the first 5 % of the run.
@@ -140,7 +152,7 @@ def aircraft_log(
     data = {
         "time": (t, "s"),
         "nominal/x": x_nom,
-        "nominal/u": (u_nom, "rad"),
+        "nominal/u": (u_nom, input_units),
         "nominal/z_desired": (z_des, "m"),
         "nominal/deflection": (x_nom[:, 11] - z_des, "m"),
         "linearization/time_constant": (8.0 + 2.0 * np.sin(t / 7) + rng.normal(0, 0.1, K), "s"),
@@ -169,9 +181,9 @@ def aircraft_log(
         tau[5] = np.nan
         arrays = {
             "x": x_nom + rng.normal(0, 0.5, (K + 1, 12)),
-            "u": (u_nom + np.c_[np.zeros(K), du, np.zeros(K)], "rad"),
-            "u_dev": (du, "rad"),
-            "du": (du, "rad"),
+            "u": (u_nom + np.c_[np.zeros(K), du, np.zeros(K)], input_units),
+            "u_dev": (du, input_units),
+            "du": (du, input_units),
             "y": (e + rng.normal(0, 7, K), "m"),
             "z_meas": (z_des[:K] + e + rng.normal(0, 7, K), "m"),
             "tracking_error": (e, "m"),
@@ -210,9 +222,9 @@ def aircraft_log(
         du = rng.normal(0, 0.01, K)
         data.update({
             f"cases/{case}/x": x_nom + rng.normal(0, 0.5, (K + 1, 12)),
-            f"cases/{case}/u": (u_nom + np.c_[np.zeros(K), du, np.zeros(K)], "rad"),
-            f"cases/{case}/u_dev": (du, "rad"),
-            f"cases/{case}/du": (du, "rad"),
+            f"cases/{case}/u": (u_nom + np.c_[np.zeros(K), du, np.zeros(K)], input_units),
+            f"cases/{case}/u_dev": (du, input_units),
+            f"cases/{case}/du": (du, input_units),
             f"cases/{case}/y": (e + rng.normal(0, 7, K), "m"),
             f"cases/{case}/z_meas": (z_des[:K] + e + rng.normal(0, 7, K), "m"),
             f"cases/{case}/tracking_error": (e, "m"),
@@ -228,6 +240,7 @@ def aircraft_log(
     config = aircraft_config(
         horizon=horizon, order=order, disturbance=disturbance, seed=seed, K=K,
         cases=[*cases, *model_free], kind=config_kind, du_max=du_max, case_du_max=case_du_max,
+        name=plant_name, aircraft=aircraft,
     )  # fmt: skip
     return write_log(
         path,
@@ -376,3 +389,53 @@ def stored_metric(runs, case, name, N, n):
         if run.group_attrs[f"cases/{case}"]["status"] == "complete":
             out.append(float(h5(run.path, f"metrics/{case}/{name}")))
     return np.array(out)
+
+
+#: The cases of ``make compare`` (conf/experiment/compare.yaml): every controller, the PID last
+#: among the model-free ones.
+COMPARE_CASES = ("adaptive", "fixed", "lqg", "lqg_fixed", "gmv", "gmv_fixed", "mv", "open_loop")
+
+
+def compare_logs(
+    root,
+    *,
+    seeds=range(100, 120),
+    aircraft=None,
+    K=60,
+    cases=COMPARE_CASES,
+    model_free=MODEL_FREE,
+    **kwargs,
+):
+    """The logs of ``make compare`` (``msev run -m +experiment=compare``): one per seed in
+    ``root/seed=<s>/``, by default with the cases of :data:`COMPARE_CASES` and a PID (9 cases);
+    not read back.
+
+    Parameters
+    ----------
+    aircraft : sequence of str, optional
+        JSBSim aircraft (``("c172x", "f16")``): the seeds are flown by each, in
+        ``root/plant.aircraft=<a>,seed=<s>/``, as ``plant=jsbsim plant.aircraft=<a>`` runs
+        (plant kind ``jsbsim``, normalised input of unit ``1``). None: the Aerosonde only.
+    **kwargs
+        Passed to :func:`aircraft_log`.
+
+    Returns
+    -------
+    list of Path
+        The log files.
+    """
+    paths = []
+    for name in aircraft if aircraft is not None else (None,):
+        for seed in seeds:
+            overrides = [f"seed={seed}"]
+            more = {}
+            if name is not None:
+                overrides = ["plant=jsbsim", f"plant.aircraft={name}", *overrides]
+                more = {"plant_kind": "jsbsim", "config_kind": "jsbsim", "plant_name": "jsbsim",
+                        "aircraft": name, "input_units": "1"}  # fmt: skip
+            label = ",".join(o for o in overrides if o != "plant=jsbsim")
+            paths.append(aircraft_log(
+                Path(root) / label, seed=seed, K=K, overrides=overrides, cases=cases,
+                model_free=model_free, **{**more, **kwargs},
+            ))  # fmt: skip
+    return paths

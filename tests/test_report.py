@@ -4,11 +4,13 @@ preset (conf/experiment/paper.yaml) providing every figure 3-17."""
 
 from __future__ import annotations
 
+import contextlib
 import io
 import os
 import re
 import shutil
 import subprocess
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -24,9 +26,11 @@ from msev_cli.report import default_out, report
 from msev_cli.report import figures as F
 
 from .synthetic_logs import (
+    COMPARE_CASES,
     MODEL_FREE,
     aircraft_log,
     armax_log,
+    compare_logs,
     corrupt_file,
     foreign_h5,
     raised_log,
@@ -121,11 +125,22 @@ def test_tables_are_written_as_csv_markdown_and_latex(sweep):
     assert "fourth-order ARMAX model" in titles["fig14_time_constants"]
 
 
+#: The sweep figures the fixture's sweep does not draw: without a du_max no Δu is clipped, so the
+#: clip share is 0 % in every job, and a heat map of constant fields only says nothing (issue 23)
+CONSTANT_HEATMAPS = ["sweep_du_clip_pct_heatmap_disturbance=none"]
+
+
 def test_sweep_figures_cover_each_metric_against_n_order_and_the_heat_map(sweep):
-    _, out, _, _ = sweep
+    _, out, _, text = sweep
     for metric in SWEEP_METRICS:
         for kind in ("vs_horizon", "vs_order", "heatmap"):
-            assert (out / f"sweep_{metric}_{kind}_disturbance=none.png").is_file(), (metric, kind)
+            name = f"sweep_{metric}_{kind}_disturbance=none"
+            assert (out / f"{name}.png").is_file() == (name not in CONSTANT_HEATMAPS), name
+    lines = text.splitlines()
+    assert f"{CONSTANT_HEATMAPS[0]} not drawn: constant, 0 % in every case" in lines
+    page = (out / "index.html").read_text()
+    sweep_part = page[page.index('id="s-sweep"') : page.index('id="s-figures"')]
+    assert f"<li>{CONSTANT_HEATMAPS[0]} not drawn: constant, 0 % in every case</li>" in sweep_part
 
 
 def test_index_links_every_figure_and_table_and_shows_the_configs(sweep):
@@ -133,7 +148,8 @@ def test_index_links_every_figure_and_table_and_shows_the_configs(sweep):
     page = (out / "index.html").read_text()
     images = set(re.findall(r'<img src="([^"]+)"', page))
     written = {p.name for p in out.glob("*.png")}
-    assert images == written and len(written) == len(DRAWN) + 3 * len(SWEEP_METRICS)
+    assert images == written
+    assert len(written) == len(DRAWN) + 3 * len(SWEEP_METRICS) - len(CONSTANT_HEATMAPS)
     links = set(re.findall(r'<a href="([^"#]+)"', page))
     tables = {p.relative_to(out).as_posix() for p in (out / "tables").iterdir()}
     assert tables <= links
@@ -235,7 +251,8 @@ def test_a_sweep_with_a_model_free_case_has_its_pivots_and_figure_panels(tmp_pat
             pivot = out / "tables" / f"pivot_{metric}_{case}.csv"
             assert pivot.is_file() == (case != "pid" or metric != "time_constant_agreement"), pivot
         for kind in ("vs_horizon", "vs_order", "heatmap"):
-            assert (out / f"sweep_{metric}_{kind}.png").is_file(), (metric, kind)
+            constant = f"{metric}_{kind}" == "du_clip_pct_heatmap"  # 0 % everywhere: not drawn
+            assert (out / f"sweep_{metric}_{kind}.png").is_file() != constant, (metric, kind)
     cases = pd.read_csv(out / "tables" / "cases.csv", index_col=["run", "case"])
     pid = cases.xs("pid", level="case")
     assert len(pid) == 4 and pid[["a1", "b2", "d4"]].isna().all(axis=None)
@@ -512,3 +529,127 @@ def test_the_index_layout_uses_the_windows_width_in_a_browser(sweep, tmp_path, w
     if keep:
         Path(keep).mkdir(parents=True, exist_ok=True)
         shutil.copy(shot, Path(keep) / shot.name)
+
+
+# --------------------------------------------------------------------------------------------
+# a folder of many runs, or of several plants (issue 23 §8): a compact summary, a warning when
+# plants mix, no library warning
+
+
+@pytest.fixture(scope="module")
+def compare_report(tmp_path_factory):
+    """The logs of ``make compare`` (20 seeds × 9 cases, conf/experiment/compare.yaml), with one
+    seed's LQG failed and one log unreadable, reported once."""
+    root = tmp_path_factory.mktemp("compare")
+    compare_logs(root, K=40)
+    aircraft_log(root / "seed=120", seed=120, K=40, overrides=["seed=120"], cases=COMPARE_CASES,
+                 model_free=MODEL_FREE, failed={"lqg": 30})  # fmt: skip
+    corrupt_file(root / "seed=121")
+    stream = io.StringIO()
+    assert report(root, stream=stream) == 0
+    return root, stream.getvalue()
+
+
+def test_the_summary_of_make_compare_is_one_compact_table(compare_report):
+    # issue 23: 20 seeds x 9 cases printed a table per run, 230 lines and more
+    root, text = compare_report
+    lines = text.splitlines()
+    assert len(lines) < 40 and max(len(line) for line in lines) <= 100, text
+    assert lines[0] == f"== 22 runs under {root}  [20 complete, 1 failed, 1 unreadable]"
+    assert lines[1].startswith("! ") and "not a readable HDF5 file" in lines[1] + lines[2]
+    assert any(line.startswith("! seed=120: lqg: step 30:") for line in lines)
+    header = next(line for line in lines if line.startswith("case "))
+    assert header.split()[:6] == ["case", "runs", "failed", "rms", "e", "min"]
+    rows = {line.split()[0]: line.split() for line in lines[lines.index(header) + 1 :][:9]}
+    assert list(rows) == [*COMPARE_CASES, *MODEL_FREE]
+    assert rows["lqg"][1:3] == ["21", "1"] and rows["adaptive"][1:3] == ["21", "0"]
+    cases = pd.read_csv(root / "report" / "tables" / "cases.csv")
+    rms = cases[(cases["case"] == "adaptive") & (cases["status"] == "complete")]
+    rms = rms["rms_tracking_error"]
+    assert [float(v) for v in rows["adaptive"][3:6]] == pytest.approx(
+        [rms.mean(), rms.min(), rms.max()], rel=1e-3
+    )
+    assert "warning" not in text  # one plant
+    assert f"report: {root / 'report' / 'index.html'}" in lines[-1]
+
+
+def test_a_few_runs_still_print_a_table_each(sweep):
+    _, _, _, text = sweep
+    assert sum(line.startswith("== ") for line in text.splitlines()) == 6  # the readable logs
+    assert "runs under" not in text
+
+
+@pytest.fixture(scope="module")
+def mixed_logs(tmp_path_factory):
+    """Two JSBSim aircraft over two seeds each and one Aerosonde run, of 15 cases: a summary of
+    mean ± CI over the seeds with more than 100 columns of text."""
+    root = tmp_path_factory.mktemp("mixed")
+    many = tuple(f"case{i:02d}" for i in range(15))
+    compare_logs(root / "jsbsim", seeds=(0, 1), aircraft=("c172x", "f16"), K=24, cases=many,
+                 model_free=())  # fmt: skip
+    aircraft_log(root / "aerosonde", K=24, cases=many, overrides=["seed=0"])
+    return root
+
+
+def _recorded_report(root, out):
+    stream = io.StringIO()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert report(root, out=out, stream=stream) == 0
+    return stream.getvalue(), [f"{w.category.__name__}: {w.message}" for w in caught]
+
+
+@pytest.fixture(scope="module")
+def mixed_report(mixed_logs, tmp_path_factory):
+    return _recorded_report(mixed_logs, tmp_path_factory.mktemp("mixed_out"))
+
+
+def test_a_folder_that_mixes_plants_warns_in_one_line(mixed_report, mixed_logs, tmp_path):
+    # issue 23: a folder of several aircraft was combined silently
+    text, _ = mixed_report
+    lines = text.splitlines()
+    expected = ("warning: the logs mix 3 plants: aircraft aerosonde (1 log), jsbsim c172x (2), "
+                "jsbsim f16 (2)")  # fmt: skip
+    assert [line for line in lines if "warning" in line] == [expected]
+    assert lines[0] == expected
+    page = next(mixed_logs.glob("../mixed_out*/index.html")).read_text()
+    assert 'id="mixed-plants"' in page and "jsbsim c172x (2)" in page
+    # one plant, however many aircraft names its runs' configs repeat: no warning
+    one = tmp_path / "one"
+    for seed in (0, 1):
+        aircraft_log(one / f"seed={seed}", seed=seed, K=20, overrides=[f"seed={seed}"],
+                     plant_kind="jsbsim", config_kind="jsbsim", plant_name="jsbsim",
+                     aircraft="f16")  # fmt: skip
+    stream = io.StringIO()
+    report(one, stream=stream)
+    assert "warning" not in stream.getvalue()
+
+
+@contextlib.contextmanager
+def _object_strings():
+    """pandas inferring ``object`` for strings, as pandas 2 does (pyproject allows it): there, a
+    column of text is a block of its own, and 100 of them fragment a frame."""
+    option = "future.infer_string"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the option is deprecated: saying so is no leak
+        try:
+            old = pd.get_option(option)
+        except (KeyError, pd.errors.OptionError):
+            pytest.skip("this pandas always infers str")
+        pd.set_option(option, False)
+    try:
+        yield
+    finally:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            pd.set_option(option, old)
+
+
+def test_a_report_leaks_no_library_warning(mixed_report, mixed_logs, tmp_path):
+    # issue 23: pandas' "DataFrame is highly fragmented" PerformanceWarning leaked: the summary
+    # over seeds inserted its text columns one by one (fixed with one pd.concat)
+    _, caught = mixed_report
+    assert caught == []
+    with _object_strings():
+        _, caught = _recorded_report(mixed_logs, tmp_path / "out")
+    assert caught == []

@@ -88,7 +88,8 @@ def test_deflection_figures_plot_z_minus_z_nominal(logs, draw, key, number, h5):
     np.testing.assert_array_equal(xy(ax), np.c_[np.arange(K + 1), d])
     np.testing.assert_allclose(d, h5(log, "nominal/x")[:, 11] - h5(log, "nominal/z_desired"))
     assert title(fig).startswith(f"Figure {number}. Deflection from the nominal trajectory")
-    assert ax.get_ylabel() == "deflection [m]" and ax.get_xlabel() == "sample"
+    assert ax.get_ylabel() == f"deflection $Z - Z^{{nom}}$ [m]\n{F.Z_SIGN}"
+    assert ax.get_xlabel() == "sample"
 
 
 def test_the_elevator_axis_takes_the_logged_unit(logs):
@@ -104,14 +105,17 @@ def test_a_nominal_figure_refuses_a_log_of_another_horizon(logs):
         F.fig05(logs["n4"])
 
 
+TRACKING_Z = "tracking error $Z - Z_{\\mathrm{ref}}$ [m]\n(Z down: negative = above)"
+
+
 @pytest.mark.parametrize(
     ("draw", "key", "case", "dataset", "ylabel", "number"),
     [
-        (F.fig09, "n4", "adaptive", "tracking_error", "tracking error [m]", 9),
-        (F.fig10, "n4", "fixed", "tracking_error", "tracking error [m]", 10),
+        (F.fig09, "n4", "adaptive", "tracking_error", TRACKING_Z, 9),
+        (F.fig10, "n4", "fixed", "tracking_error", TRACKING_Z, 10),
         (F.fig11, "n4", "adaptive", "du", r"correction $\delta_E$ [rad]", 11),
         (F.fig12, "n4", "fixed", "du", r"correction $\delta_E$ [rad]", 12),
-        (F.fig16, "turb", "adaptive", "tracking_error", "tracking error [m]", 16),
+        (F.fig16, "turb", "adaptive", "tracking_error", TRACKING_Z, 16),
         (F.fig17, "turb", "adaptive", "du", r"correction $\delta_E$ [rad]", 17),
     ],
 )
@@ -327,7 +331,7 @@ def test_sweep_panels_do_not_magnify_differences_far_below_the_metric():
     assert lo < 7.53824 and 7.53836 < hi
     assert not narrow.yaxis.get_major_formatter().get_offset()
     assert wide.get_ylim()[1] - wide.get_ylim()[0] < 0.5  # a real difference keeps its zoom
-    heat = _heatmap(panels, "title", "m")
+    heat = _heatmap(panels, "title", "error [m]")
     heat.draw_without_rendering()
     images = [ax.images[0] for ax in heat.axes if ax.images]
     # the flat field is shown as constant: one colour, no colour bar offering other values
@@ -335,7 +339,7 @@ def test_sweep_panels_do_not_magnify_differences_far_below_the_metric():
     flat_colours = {tuple(images[1].cmap(images[1].norm(v))) for v in (7.53836, 7.53824)}
     assert len(flat_colours) == 1 and images[1].colorbar is None
     panel = next(ax for ax in heat.axes if ax.get_title() == "open_loop")
-    assert [a.get_ylabel() for a in panel.child_axes] == ["m\nconstant: 7.538"]
+    assert [a.get_ylabel() for a in panel.child_axes] == ["error [m]\nconstant: 7.538 m"]
     assert images[0].get_clim() == (3.35, 3.63)
     assert images[0].colorbar.ax.get_ylim() == (3.35, 3.63)  # the data's range, no further
     # annotations in a colour that reads on their cell: the same for cells of the same colour
@@ -390,14 +394,19 @@ def test_a_model_free_case_has_a_panel_in_the_figures_of_the_metrics_it_has(
     runs = synthetic_sweep(
         tmp_path, horizons=(2, 4), orders=(2, 3), K=20, model_free=MODEL_FREE, tc_agreement=True
     )
-    figs = {name: fig for name, _, fig in sweep_figures(jobs_table(runs))}
+    notes = []
+    figs = {name: fig for name, _, fig in sweep_figures(jobs_table(runs), notes=notes)}
     panels = {ax.get_title(): ax for ax in figs["sweep_rms_tracking_error_vs_horizon"].axes}
     assert list(panels) == ["adaptive", "fixed", "open_loop", "pid"]
     line = next(ln for ln in panels["pid"].lines if ln.get_label() == "n = 3")
     expected = [stored_metric(runs, "pid", "rms_tracking_error", N, 3)[0] for N in (2, 4)]
     np.testing.assert_allclose(line.get_xydata(), np.c_[[2, 4], expected])
-    heat = figs["sweep_time_constant_agreement_heatmap"]
-    assert [ax.get_title() for ax in heat.axes if ax.images] == ["adaptive", "fixed", "open_loop"]
+    # the stored agreement is 0.1, 0.2, 0.3 for every job: a heat map of constant fields only is
+    # not drawn, and its line names the cases that have the metric (not the PID)
+    assert "sweep_time_constant_agreement_heatmap" not in figs
+    (note,) = [n for n in notes if n.startswith("sweep_time_constant_agreement_heatmap")]
+    assert note == ("sweep_time_constant_agreement_heatmap not drawn: constant, adaptive 0.1, "
+                    "fixed 0.2, open_loop 0.3 [-]")  # fmt: skip
     vs_order = figs["sweep_time_constant_agreement_vs_order"]
     assert [ax.get_title() for ax in vs_order.axes] == ["adaptive", "fixed", "open_loop"]
 
@@ -649,3 +658,306 @@ def test_every_sweep_figures_legend_is_outside_its_panels(sweep):
             continue
         assert all(ax.get_legend() is None for ax in fig.axes), name
         assert_legend_covers_no_data(fig)
+
+
+# --------------------------------------------------------------------------------------------
+# figures that neither mislead nor cut (issue 23 §7): labels inside the figure, mathtext, constant
+# heat maps, time in seconds, the sign of Z, one way to write "no unit"
+
+
+def _drawn_texts(fig):
+    """Every text a draw of ``fig`` shows: axis labels, the tick labels of the ticks in view (a
+    tick outside the view keeps a label that is not drawn), titles, texts, legends' texts, of
+    every Axes (colour bars and secondary axes included) and of the figure."""
+    out = []
+
+    def visit(ax):
+        if not ax.get_visible():
+            return
+        for axis in ax._axis_map.values():
+            if not axis.get_visible():
+                continue
+            lo, hi = sorted(axis.get_view_interval())
+            tol = 1e-9 * max(abs(lo), abs(hi), 1.0)
+            for tick in [*axis.get_major_ticks(), *axis.get_minor_ticks()]:
+                if lo - tol <= tick.get_loc() <= hi + tol:
+                    out.extend(t for t in (tick.label1, tick.label2) if t.get_visible())
+            out.extend([axis.label, axis.get_offset_text()])
+        out.extend([ax.title, ax._left_title, ax._right_title, *ax.texts])
+        if ax.get_legend() is not None:
+            out.extend(ax.get_legend().get_texts())
+        for child in ax.child_axes:
+            visit(child)
+
+    for ax in fig.axes:
+        visit(ax)
+    out.extend(fig.texts)
+    for legend in fig.legends:
+        out.extend(legend.get_texts())
+    if fig._suptitle is not None:
+        out.append(fig._suptitle)
+    return [t for t in out if t.get_visible() and t.get_text().strip()]
+
+
+def _draw(fig, dpi=None):
+    """Draw ``fig`` on an Agg canvas (at ``dpi``, the PNG's by default); return the renderer."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(fig)
+    fig.set_dpi(dpi or F.DPI)
+    fig.canvas.draw()
+    return fig.canvas.get_renderer()
+
+
+def assert_labels_fit(fig, name="", drawn=False):
+    """After ``fig.canvas.draw()`` at the PNG's resolution (unless ``drawn``: done already),
+    every text that it shows lies inside the figure, and no label (axis label, tick label, title,
+    colour-bar label) overlaps another."""
+    renderer = fig.canvas.get_renderer() if drawn else _draw(fig)
+    box = fig.bbox
+    texts = _drawn_texts(fig)
+    assert texts, name
+    extents = [(t, t.get_window_extent(renderer)) for t in texts]
+    for text, e in extents:
+        inside = (e.x0 >= box.x0 - 0.5 and e.y0 >= box.y0 - 0.5
+                  and e.x1 <= box.x1 + 0.5 and e.y1 <= box.y1 + 0.5)  # fmt: skip
+        assert inside, f"{name}: {text.get_text()!r} at {e.extents.round()} leaves {box.extents}"
+    labels = [(t, e) for t, e in extents if t not in fig.texts and e.width and e.height]
+    cells = {id(t) for ax in fig.axes for t in ax.texts}  # a heat map's numbers sit on its cells
+    labels = [(t, e) for t, e in labels if id(t) not in cells]
+    for i, (a, ea) in enumerate(labels):
+        for b, eb in labels[i + 1 :]:
+            overlap = min(ea.x1, eb.x1) - max(ea.x0, eb.x0), min(ea.y1, eb.y1) - max(ea.y0, eb.y0)
+            assert min(overlap) <= 1.0, f"{name}: {a.get_text()!r} overlaps {b.get_text()!r}"
+
+
+def _sweep_runs(root, seeds=(0, 1), **kwargs):
+    from .synthetic_logs import sweep_logs
+
+    return sweep_logs(root, horizons=(2, 4, 8), orders=(2, 3), seeds=seeds, K=30, **kwargs)
+
+
+@pytest.fixture(scope="module")
+def every_sweep_figure(tmp_path_factory):
+    """The sweep figures of a few sweeps, by name: the three cases, every metric (the
+    time-constant agreement computed from varying time constants); nine cases (the comparison's
+    controllers and a PID) with a normalised input (unit 1) and clipped corrections; two
+    cases."""
+    from .synthetic_logs import COMPARE_CASES
+
+    root = tmp_path_factory.mktemp("every_sweep")
+    out = {}
+    for key, kwargs, units in (
+        ("three", {"du_max": 0.012}, {"output": "m", "input": "rad"}),
+        ("nine", {"cases": COMPARE_CASES, "model_free": MODEL_FREE, "du_max": 0.012,
+                  "input_units": "1", "seeds": None}, {"output": "m", "input": "1"}),
+        ("two", {"cases": ("adaptive", "fixed"), "seeds": None}, {"output": "m", "input": "rad"}),
+    ):  # fmt: skip
+        jobs = jobs_table(_sweep_runs(root / key, **kwargs))
+        notes = []
+        for name, _, fig in sweep_figures(jobs, units, notes=notes):
+            _draw(fig)  # once, at the PNG's resolution; the tests read what it laid out
+            out[f"{key}:{name}"] = fig
+        out[f"{key}:notes"] = notes
+    return out
+
+
+def test_every_sweep_figures_labels_and_colour_bar_labels_fit_inside_it(every_sweep_figure):
+    # issue 23: the time-constant agreement's y and colour-bar labels were cut at the figure's
+    # edge, and nine cases in one row collapsed every panel
+    figs = {k: v for k, v in every_sweep_figure.items() if not k.endswith(":notes")}
+    assert len(figs) >= 3 * 17
+    for name, fig in figs.items():
+        assert_labels_fit(fig, name, drawn=True)
+        labels = [ax.get_ylabel() for ax in fig.axes] + [
+            c.get_ylabel() for ax in fig.axes for c in ax.child_axes
+        ]  # fmt: skip
+        assert any("[" in label for label in labels), name  # the metric's label is drawn
+
+
+def test_sweep_figures_write_symbols_as_mathtext_never_raw_subscripts(every_sweep_figure):
+    import re
+
+    fig = every_sweep_figure["three:sweep_time_constant_agreement_vs_horizon"]
+    (label,) = [ax.get_ylabel() for ax in fig.axes if ax.get_ylabel()]
+    assert r"$|\ln(\tau_{\mathrm{ARMAX}}/\tau_{\mathrm{lin}})|$" in label
+    heat = every_sweep_figure["three:sweep_time_constant_agreement_heatmap"]
+    bar_labels = [ax.get_ylabel() for ax in heat.axes if ax.get_ylabel().startswith("time-")]
+    assert bar_labels and all(r"\tau_{\mathrm{ARMAX}}" in t for t in bar_labels)
+    for name, fig in every_sweep_figure.items():
+        if name.endswith(":notes"):
+            continue
+        for text in [*(t.get_text() for t in _drawn_texts(fig)), F.caption(fig)]:
+            plain = re.sub(r"\$[^$]*\$", "", text)  # what is not mathtext
+            assert "τ_" not in plain and "_ARMAX" not in plain, (name, text)
+        assert "|ln(" not in F.caption(fig), name  # the caption (a title with --titles) too
+
+
+def test_a_heat_map_of_constant_fields_only_is_not_drawn_and_a_line_says_so(every_sweep_figure):
+    # issue 23: a heat map of zeros (no Δu clipped in any job) was drawn
+    assert "two:sweep_du_clip_pct_heatmap" not in every_sweep_figure
+    assert every_sweep_figure["two:notes"] == [
+        "sweep_du_clip_pct_heatmap not drawn: constant, 0 % in every case"
+    ]
+    assert "two:sweep_du_clip_pct_vs_horizon" in every_sweep_figure  # its flat lines are drawn
+    # where some panel varies, the heat map is drawn, its constant panels one grey with the value
+    heat = every_sweep_figure["nine:sweep_rms_correction_heatmap"]
+    panel = next(ax for ax in heat.axes if ax.get_title() == "open_loop")  # no correction at all
+    assert [c.get_ylabel() for c in panel.child_axes] == ["constant: 0 [-]"]
+    assert "nine:notes" in every_sweep_figure and not every_sweep_figure["three:notes"]
+
+
+def test_a_sweep_of_many_cases_has_rows_of_at_most_three_panels(every_sweep_figure):
+    fig = every_sweep_figure["nine:sweep_rms_tracking_error_vs_horizon"]
+    panels = [ax for ax in fig.axes if ax.get_title()]
+    assert len(panels) == 9
+    rows = sorted({round(ax.get_position().y0, 3) for ax in panels})
+    assert len(rows) == 3 and tuple(fig.get_size_inches()) == (9.6, 1.0 + 2.6 * 3)
+    two = every_sweep_figure["two:sweep_rms_tracking_error_vs_horizon"]
+    assert tuple(two.get_size_inches()) == (6.4, 3.6)  # one row, as before
+
+
+@pytest.fixture(scope="module")
+def jsbsim_like(tmp_path_factory):
+    """An aircraft log whose input is JSBSim's normalised command (unit 1), clipped; a
+    turbulent one; an ARMAX log (output and input of unit 1)."""
+    root = tmp_path_factory.mktemp("jsbsim_like")
+    kwargs = {"K": 60, "plant_kind": "jsbsim", "config_kind": "jsbsim", "plant_name": "jsbsim",
+              "aircraft": "f16", "input_units": "1", "du_max": 0.012}  # fmt: skip
+    return [
+        read_log(aircraft_log(root / "calm", **kwargs)),
+        read_log(aircraft_log(root / "turb", disturbance="paper", **kwargs)),
+        read_log(armax_log(root / "armax", K=60)),
+    ]
+
+
+def test_every_paper_figures_labels_fit_inside_it(logs, jsbsim_like, clipped):
+    from msev_cli.report.comparison import distribution_figure, traces_figure
+
+    sets = {"aircraft": list(logs.values()), "jsbsim": jsbsim_like, "clipped": [clipped]}
+    count = 0
+    for key, group in sets.items():
+        for spec in F.FIGURES:
+            log = F.select(spec, group)
+            if log is None:
+                continue
+            for titles in (False, True):
+                assert_labels_fit(spec.draw(log, titles=titles), f"{key}:{spec.name}:{titles}")
+                count += 1
+    armax = [jsbsim_like[2]]
+    for spec in (F.FIGURES_BY_NUMBER[9], F.FIGURES_BY_NUMBER[11], F.FIGURES_BY_NUMBER[13]):
+        assert_labels_fit(spec.draw(armax[0]), f"armax:{spec.name}")
+    for runs in (jsbsim_like[:1], armax, list(logs.values())[:1]):
+        units = {"output": "m", "input": "1"}
+        assert_labels_fit(distribution_figure(runs, units), "distribution")
+        assert_labels_fit(traces_figure(runs, units), "traces")
+    assert count >= 2 * (13 + 13 + 8)
+
+
+def _seconds(ax):
+    (sec,) = ax.child_axes
+    return sec
+
+
+@pytest.mark.parametrize("key", ["n2", "n20", "n4", "turb", "armax"])
+def test_time_axes_are_in_samples_and_in_seconds_below_them(logs, key):
+    log = logs[key]
+    step = log.config["T"]  # 0.5 s on the aircraft, 1 s on the synthetic ARMAX plant
+    drawn = 0
+    for spec in F.FIGURES:
+        if not spec.accepts(log) or spec.number == 3:  # figure 3 is against X, in metres
+            continue
+        fig = spec.draw(log)
+        ax = only_axes(fig)
+        assert ax.get_xlabel() == "sample", spec.name
+        sec = _seconds(ax)
+        assert sec.get_xlabel() == "time t = kT [s]", spec.name
+        renderer = _draw(fig)
+        np.testing.assert_allclose(sec.get_xlim(), np.multiply(ax.get_xlim(), step))
+        # the seconds' axis lies below the samples' label
+        assert sec.xaxis.get_tightbbox(renderer).y1 <= ax.xaxis.label.get_window_extent().y0 + 1
+        drawn += 1
+    assert drawn >= 3
+    assert not F.fig03(logs["n4"]).axes[0].child_axes  # X is no time
+
+
+def test_the_comparisons_traces_show_seconds_and_a_log_without_a_sample_time_none(logs):
+    from msev_cli.report.comparison import traces_figure
+
+    fig = traces_figure([logs["n4"]], {"output": "m"})
+    _draw(fig)
+    bottom = [ax for ax in fig.axes if ax.get_visible() and ax.get_xlabel() == "sample"]
+    assert bottom and all(_seconds(ax).get_xlabel() == "time t = kT [s]" for ax in bottom)
+    log = logs["armax"]
+    timeless = dataclasses.replace(
+        log, config={k: v for k, v in log.config.items() if k != "T"},
+        data={k: v for k, v in log.data.items() if k != "time"},
+    )  # fmt: skip
+    assert not only_axes(F.fig09(timeless)).child_axes  # no T known: samples only
+    no_t = dataclasses.replace(log, config={k: v for k, v in log.config.items() if k != "T"})
+    fig = F.fig09(no_t)
+    _draw(fig)
+    ax = only_axes(fig)
+    np.testing.assert_allclose(_seconds(ax).get_xlim(), ax.get_xlim())  # T from /time: 1 s
+
+
+def test_the_tracking_errors_label_says_the_sign_of_z_as_the_readme_reads_it(tmp_path, logs):
+    # README: "the true aircraft ... starts 5 m above the trajectory"; the error Z - Z_ref starts
+    # at -5 m. The label must say that negative is above (NED's Z points down).
+    import h5py
+
+    path = aircraft_log(tmp_path / "above", K=40)
+    with h5py.File(path, "r+") as f:
+        f["cases/adaptive/tracking_error"][0] = -5.0  # Z = Z_ref - 5: 5 m higher
+    ax = only_axes(F.fig09(read_log(path)))
+    assert ax.lines[0].get_ydata()[0] == -5.0
+    label = ax.get_ylabel()
+    assert label.splitlines() == [r"tracking error $Z - Z_{\mathrm{ref}}$ [m]",
+                                  "(Z down: negative = above)"]  # fmt: skip
+    for number in (6, 7, 10, 16):
+        spec = F.FIGURES_BY_NUMBER[number]
+        ylabel = only_axes(spec.draw(F.select(spec, list(logs.values())))).get_ylabel()
+        assert ylabel.endswith("\n(Z down: negative = above)"), number
+    # a plant whose output is no altitude has no Z in its label
+    assert only_axes(F.fig09(logs["armax"])).get_ylabel() == "tracking error [-]"
+
+
+def _every_text(fig):
+    _draw(fig)
+    return [t.get_text() for t in _drawn_texts(fig)] + [F.caption(fig)]
+
+
+def test_a_dimensionless_unit_is_written_one_way_everywhere(jsbsim_like, tmp_path):
+    # issue 23: on one JSBSim report the unit 1 was "-", "[1]", nothing and "[-]"
+    import io
+    import re
+
+    from msev_cli.report import report
+    from msev_cli.report.comparison import distribution_figure, traces_figure
+    from msev_cli.report.log_values import unit_label, unit_text, with_unit
+
+    for spelling in ("1", "", None, "-", "[-]", "[1]"):
+        assert unit_text(spelling) == "-" and unit_label(spelling) == "[-]", spelling
+        assert with_unit("0.04", spelling) == "0.04 [-]"
+    assert (unit_label("rad"), with_unit("±0.004", "rad")) == ("[rad]", "±0.004 rad")
+    texts = []
+    for spec in F.FIGURES:
+        log = F.select(spec, jsbsim_like)
+        if log is not None:
+            texts += _every_text(spec.draw(log))
+    units = {"output": "1", "input": "1"}
+    texts += _every_text(distribution_figure(jsbsim_like[2:], units))
+    texts += _every_text(traces_figure(jsbsim_like[2:], units))
+    runs = _sweep_runs(tmp_path / "sweep", input_units="1", du_max=0.012)
+    for _, _, fig in sweep_figures(jobs_table(runs), {"output": "m", "input": "1"}):
+        texts += _every_text(fig)
+    stream = io.StringIO()
+    report(jsbsim_like[0].path, out=tmp_path / "report", stream=stream)
+    texts += stream.getvalue().splitlines()
+    joined = "\n".join(texts)
+    assert r"correction $\delta_E$ [-]" in joined and "bounds ±0.012 [-]" in joined
+    assert "Δu: correction [-]" in joined  # the summary's legend
+    units_written = set(re.findall(r"\[([^\]\[]*)\]", joined))
+    assert "1" not in units_written and "" not in units_written, units_written
+    # no bare dash as a unit after a number (a dimensionless value reads "0.04 [-]")
+    assert not re.search(r"\d -(?:$|[\s,)])", joined, flags=re.M), joined

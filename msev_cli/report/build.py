@@ -13,7 +13,7 @@ from pathlib import Path
 from ..errors import LogError, MsevError
 from ..log import RunLog, find_logs, read_log
 from ..metrics import BURN_IN
-from .log_values import case_units
+from .log_values import case_units, mixed_plants
 
 # pandas, matplotlib and scipy are imported when a report is written, not on import, so that a bad
 # PATH is reported at once.
@@ -25,6 +25,15 @@ FORMATS = ("png", "pdf", "svg")
 
 TABLES_DIR = "tables"
 INDEX_NAME = "index.html"
+
+RUN_LINES = 40
+"""The summary prints one table per run when those take at most this many lines; else one table
+of the cases over all runs (:func:`~msev_cli.report.tables.compact_over_runs`), so that a study
+of 20 seeds × 9 cases prints some 25 lines, not 800."""
+
+LISTED_PROBLEMS = 8
+"""Failed or unreadable runs listed one line each in the summary of many runs; the others are
+counted (every one is on the index page and in ``tables/jobs.csv``)."""
 
 
 _SAVE_METADATA = {"png": {}, "pdf": {"CreationDate": None}, "svg": {"Date": None}}
@@ -168,10 +177,14 @@ def report(path, out=None, formats=("png",), stream=None, titles=False) -> int:
     Notes
     -----
     Writes ``figNN_<slug>.<fmt>`` for each paper figure some log provides (a line saying which run
-    would provide each other one), ``sweep_*.<fmt>`` for a sweep, ``tables/*.csv|md|tex`` and
-    ``index.html`` into the output directory; files of an earlier report there are replaced. The
-    summary printed is one compact table per run, at most 100 characters wide
-    (:func:`~msev_cli.report.tables.compact_table`); the full tables are the files.
+    would provide each other one), ``sweep_*.<fmt>`` for a sweep (a line for a heat map not drawn
+    because every panel is constant), ``tables/*.csv|md|tex`` and ``index.html`` into the output
+    directory; files of an earlier report there are replaced. The summary printed is one compact
+    table per run (:func:`~msev_cli.report.tables.compact_table`) when they take at most
+    :data:`RUN_LINES` lines, else one table of the cases over all runs
+    (:func:`~msev_cli.report.tables.compact_over_runs`), its lines at most 100 characters wide;
+    the full tables are the files. Its first line is a warning when the logs mix plants
+    (:func:`~msev_cli.report.log_values.mixed_plants`).
     """
     stream = stream or sys.stdout
     formats = check_formats(formats)
@@ -186,7 +199,7 @@ def report(path, out=None, formats=("png",), stream=None, titles=False) -> int:
     from .sweep_aggregation import pivots, summary_table
     from .sweep_factors import jobs_table
     from .sweep_figures import sweep_figures
-    from .tables import case_table, cases_table, compact_legend, compact_table
+    from .tables import case_table, cases_table, compact_legend
 
     out_dir = Path(out) if out is not None else default_out(root)
     try:
@@ -282,8 +295,9 @@ def report(path, out=None, formats=("png",), stream=None, titles=False) -> int:
         group = ROW_GROUPS.get(spec.number, "")
         figures.append(FigureEntry(spec.name, title, files, log.label, spec.case, group=group))
 
+    sweep_notes = []
     if jobs is not None:
-        for name, _, fig in sweep_figures(jobs, case_units(logs), pivot_tables):
+        for name, _, fig in sweep_figures(jobs, case_units(logs), pivot_tables, sweep_notes):
             title, is_wide = finish(fig), wide(fig)
             files = _save(fig, out_dir, name, formats)
             group = re.sub(r"_(vs_horizon|vs_order|heatmap)", "", name, count=1)
@@ -296,7 +310,42 @@ def report(path, out=None, formats=("png",), stream=None, titles=False) -> int:
         columns=["figure", "title", "run", "case", "files"],
     )  # fmt: skip
     tables.add("figures", "Figures written and the run each comes from", manifest, index=False)
-    index = write_index(out_dir, root, runs, figures, skipped, tables.entries)
+    index = write_index(out_dir, root, runs, figures, skipped + sweep_notes, tables.entries)
+
+    mixed = mixed_plants(logs)
+    if mixed:
+        print(f"warning: {mixed}", file=stream)
+    if _run_lines(runs, per_run) <= RUN_LINES:
+        _print_runs(runs, per_run, stream)
+    else:
+        _print_over_runs(root, runs, cases, stream)
+    if per_run:
+        print(compact_legend(case_units(logs)), file=stream)
+        print(f"full tables: {out_dir / TABLES_DIR}/cases.csv (.md, .tex)", file=stream)
+    for line in skipped + sweep_notes:
+        print(_clip(line), file=stream)
+    print(f"report: {index} ({len(figures)} figures, {len(tables.entries)} tables)", file=stream)
+    return 0
+
+
+def _clip(text, width=100) -> str:
+    """``text`` within ``width`` characters, cut at a word with ``…`` (the page has it whole)."""
+    if len(text) <= width:
+        return text
+    cut = text.rfind(" ", 0, width - 1)
+    return text[: cut if cut > 0 else width - 1].rstrip(" ,") + " …"
+
+
+def _run_lines(runs, per_run) -> int:
+    """About how many lines :func:`_print_runs` prints: per run its heading, its error and its
+    table (a heading, a row per case)."""
+    return sum(1 + bool(run.error) + (len(per_run[run.label]) + 1 if run.label in per_run else 0)
+               for run in runs)  # fmt: skip
+
+
+def _print_runs(runs, per_run, stream):
+    """The summary of a few runs: each one's path and status, its error, its compact table."""
+    from .tables import compact_table
 
     for run in runs:
         if not run.readable:
@@ -308,10 +357,24 @@ def report(path, out=None, formats=("png",), stream=None, titles=False) -> int:
                 print(f"   {line}", file=stream)
         if run.label in per_run:
             print(compact_table(per_run[run.label], legend=False), file=stream)
-    if per_run:
-        print(compact_legend(case_units(logs)), file=stream)
-        print(f"full tables: {out_dir / TABLES_DIR}/cases.csv (.md, .tex)", file=stream)
-    for line in skipped:
-        print(line, file=stream)
-    print(f"report: {index} ({len(figures)} figures, {len(tables.entries)} tables)", file=stream)
-    return 0
+
+
+def _print_over_runs(root, runs, cases, stream):
+    """The summary of many runs: how many of each status, the failed and unreadable ones (up to
+    :data:`LISTED_PROBLEMS`, one line each), and one table of the cases over all runs."""
+    from .tables import compact_over_runs
+
+    counts = {}
+    for run in runs:
+        counts[run.status] = counts.get(run.status, 0) + 1
+    states = ", ".join(f"{n} {status}" for status, n in sorted(counts.items()))
+    print(f"== {len(runs)} runs under {root}  [{states}]", file=stream)
+    problems = [run for run in runs if run.status != "complete"]
+    for run in problems[:LISTED_PROBLEMS]:
+        text = run.error if not run.readable else f"{run.label}: {run.error}"
+        print(_clip(f"! {text}"), file=stream)
+    if len(problems) > LISTED_PROBLEMS:
+        print(f"! … and {len(problems) - LISTED_PROBLEMS} more failed or unreadable runs "
+              "(index.html, tables/jobs.csv)", file=stream)  # fmt: skip
+    if len(cases):
+        print(compact_over_runs(cases), file=stream)

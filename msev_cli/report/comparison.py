@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .log_values import case_metric_values
+from .log_values import case_metric_values, sample_time, unit_label
 from .sweep_aggregation import ci95
 
 __all__ = ["comparable", "comparison_table", "distribution_figure", "traces_figure"]
@@ -114,8 +114,7 @@ def comparison_table(runs):
 
 def _label(units, key):
     label, unit_key = COLUMNS[key] if key in COLUMNS else (key, key)
-    unit = units.get(unit_key, unit_key)
-    return f"{label} [{'-' if unit in ('1', '') else unit}]"
+    return f"{label} {unit_label(units.get(unit_key, unit_key))}"
 
 
 def distribution_figure(runs, units):
@@ -153,8 +152,11 @@ def distribution_figure(runs, units):
 def traces_figure(runs, units):
     """The tracking error of every case on the run of the smallest seed, one panel per case on
     common axes. The y range is that of the cases that completed; a failed case is cut at the
-    frame and its failure step marked."""
-    from .figure_style import new_figure
+    frame and its failure step marked. The x axes are samples, with the time in seconds below
+    the bottom row's; an aircraft's error, Z − Z_ref, has its sign convention in the y label of
+    the first column (Z down: negative = above)."""
+    from .figure_style import SAMPLE_LABEL, new_figure, seconds_axis
+    from .figures import tracking_error_label
 
     readable = [r for r in runs if r.readable and r.cases]
     log = min(readable, key=lambda r: (r.config.get("seed", 0), r.label))
@@ -170,7 +172,6 @@ def traces_figure(runs, units):
     scale = [np.nanmax(np.abs(traces[c])) for c in complete if np.isfinite(traces[c]).any()]
     limit = 1.1 * max(scale) if scale else None
     unit = units.get("output", "m")
-    unit = "-" if unit in ("1", "") else unit
     for ax, case in zip(axes, cases, strict=False):
         e = traces[case]
         ax.plot(np.arange(e.size), e, lw=0.8)
@@ -186,8 +187,14 @@ def traces_figure(runs, units):
         ax.set_xlim(0, max(t.size for t in traces.values()))
     for ax in axes[len(cases) :]:
         ax.set_visible(False)
+    ylabel = tracking_error_label(log, unit, text="error")
     for ax in axes[::ncols]:
-        ax.set_ylabel(f"error [{unit}]")
-    for ax in axes[(nrows - 1) * ncols :]:
-        ax.set_xlabel("sample")
+        ax.set_ylabel(ylabel)
+    step = sample_time(log)
+    bottom = [ax for ax in axes[(nrows - 1) * ncols :] if ax.get_visible()]
+    # a panel of the row above stands over a missing one: its axis is the bottom one there
+    bottom += [axes[i - ncols] for i in range(len(cases), nrows * ncols) if i >= ncols]
+    for ax in bottom:
+        ax.set_xlabel(SAMPLE_LABEL)
+        seconds_axis(ax, step)
     return fig

@@ -11,6 +11,7 @@ never cover data.
 
 from __future__ import annotations
 
+import re
 import textwrap
 
 import matplotlib
@@ -28,7 +29,9 @@ __all__ = [
     "caption",
     "legend_above",
     "new_figure",
+    "seconds_axis",
     "styled",
+    "wrap_label",
 ]
 
 FIGSIZE = (6.4, 3.6)
@@ -173,13 +176,105 @@ def legend_above(ax, ncol=None, **kwargs):
 
 def styled(draw):
     """Run a figure function inside the report's matplotlib style; ``titles=True`` draws its
-    caption as the title."""
+    caption as the title. Every axis of samples (x label :data:`SAMPLE_LABEL`) gets the time in
+    seconds below it (:func:`seconds_axis`, with the log's sample time)."""
 
     def wrapper(log, titles=False):
+        from .log_values import sample_time
+
         with matplotlib.rc_context(STYLE):
             fig = draw(log)
+            step = sample_time(log)
+            for ax in fig.axes:  # every axis of samples also in seconds
+                if ax.get_xlabel() == SAMPLE_LABEL:
+                    seconds_axis(ax, step)
         return add_title(fig) if titles else fig
 
     wrapper.__name__, wrapper.__doc__ = draw.__name__, draw.__doc__
     wrapper.__wrapped__ = draw
     return wrapper
+
+
+SAMPLE_LABEL = "sample"
+"""The x label of an axis of samples k (figures 4–17, the comparison's traces)."""
+
+SECONDS_LABEL = "time t = kT [s]"
+"""The label of the axis in seconds under an axis of samples."""
+
+
+def seconds_axis(ax, step):
+    """Under the sample axis of ``ax``, a second axis that shows the same samples as the time
+    t = kT in seconds, with its own ticks and label (:data:`SECONDS_LABEL`).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Axes whose x data are samples k.
+    step : float or None
+        The sample time T [s]; None (unknown) adds nothing.
+
+    Returns
+    -------
+    matplotlib.axes.Axes or None
+        The secondary axis (one of ``ax.child_axes``), or None.
+    """
+    if step is None or not step > 0:
+        return None
+    rc = matplotlib.rcParams
+    # below the sample axis' tick labels and its label: their heights and pads, in points
+    below = (rc["xtick.major.size"] + rc["xtick.major.pad"] + 1.25 * _points(rc["xtick.labelsize"])
+             + rc["axes.labelpad"] + 1.25 * _points(rc["axes.labelsize"]) + 2.0)  # fmt: skip
+    sec = ax.secondary_xaxis("bottom", functions=(lambda k: k * step, lambda t: t / step))
+    sec.spines["bottom"].set_position(("outward", below))
+    sec.set_xlabel(SECONDS_LABEL)
+    return sec
+
+
+def _points(size) -> float:
+    """A font size of rcParams (``9`` or ``"small"``) in points."""
+    from matplotlib.font_manager import FontProperties
+
+    return float(FontProperties(size=size).get_size_in_points())
+
+
+def wrap_label(text, width=34) -> str:
+    """``text`` broken into lines of at most ``width`` characters at its spaces, never inside a
+    mathtext ``$...$`` span (whose characters count as about what it shows); lines that the text
+    already breaks stay broken. For axis and colour-bar labels, which must fit the figure's
+    height."""
+    out = []
+    for paragraph in str(text).split("\n"):
+        words, current = _math_words(paragraph), ""
+        for word in words:
+            joined = f"{current} {word}" if current else word
+            if current and _shown_length(joined) > width:
+                out.append(current)
+                current = word
+            else:
+                current = joined
+        out.append(current)
+    return "\n".join(out)
+
+
+def _math_words(text):
+    """The words of ``text`` at its spaces, a ``$...$`` span kept whole with what it touches."""
+    words, current, math = [], "", False
+    for ch in text:
+        if ch == "$":
+            math = not math
+        if ch == " " and not math:
+            if current:
+                words.append(current)
+            current = ""
+            continue
+        current += ch
+    if current:
+        words.append(current)
+    return words
+
+
+def _shown_length(text) -> int:
+    """About how many characters ``text`` shows: a mathtext span without its commands' names."""
+    shown = re.sub(r"\\mathrm\{([^}]*)\}", r"\1", text)
+    shown = re.sub(r"\\[A-Za-z]+", "x", shown)
+    return len(re.sub(r"[${}_^]", "", shown))

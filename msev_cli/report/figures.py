@@ -2,8 +2,10 @@
 :class:`matplotlib.figure.Figure` (no pyplot state), so that a test or a notebook can read the
 plotted data back from its Axes.
 
-Each figure is labelled with its axis (the sample k) and units, in the style of
-:mod:`.figure_style`. Its caption is the paper's (:mod:`.figure_registry`), with what msev adds,
+Each figure is labelled with its axis and units, in the style of :mod:`.figure_style`: the sample k,
+with the time t = kT in seconds on a second axis below it; a difference of Z (the tracking error
+Z − Z_ref, the deflection Z − Z_nom) with its sign convention, Z pointing down (negative: above);
+a dimensionless unit as ``[-]`` (:func:`~msev_cli.report.log_values.unit_text`). Its caption is the paper's (:mod:`.figure_registry`), with what msev adds,
 such as how often Δu was clipped. This module is also the report's figure namespace: it re-exports
 the registry (:data:`FIGURES`, :func:`select`) and the style helpers.
 """
@@ -17,6 +19,7 @@ from .figure_registry import FIGURES, FIGURES_BY_NUMBER, ROW_GROUPS, FigureSpec,
 from .figure_style import (
     DPI,
     FIGSIZE,
+    SAMPLE_LABEL,
     STYLE,
     MissingData,
     add_note,
@@ -33,6 +36,10 @@ from .log_values import (
     input_symbol,
     model_order,
     nominal_horizon,
+    output_is_z,
+    unit_label,
+    unit_text,
+    with_unit,
 )
 
 __all__ = [
@@ -43,6 +50,7 @@ __all__ = [
     "FIGURES_BY_NUMBER",
     "ROW_GROUPS",
     "STYLE",
+    "Z_SIGN",
     "FigureSpec",
     "MissingData",
     "add_note",
@@ -51,10 +59,16 @@ __all__ = [
     "legend_above",
     "new_figure",
     "select",
+    "tracking_error_label",
     *[f"fig{n:02d}" for n in range(3, 18)],
 ]
 
 ORDINALS = {1: "first", 2: "second", 3: "third", 4: "fourth", 5: "fifth", 6: "sixth"}
+
+Z_SIGN = "(Z down: negative = above)"
+"""The second line of the y label of a difference of Z (NED's Z points down): a negative tracking
+error Z − Z_ref is an aircraft above its reference, as a run's start 5 m above the trajectory
+shows (−5 m at k = 0)."""
 
 DENSE_CLIPPING = 0.2
 """Fraction of clipped steps from which a correction figure draws Δu as a thin line under its
@@ -73,8 +87,7 @@ def _need(log, *paths):
 
 
 def _unit_text(log, path, default):
-    units = log.units.get(path, default)
-    return "-" if units in ("1", "", None) else str(units)
+    return unit_text(log.units.get(path, default))
 
 
 def _samples(n):
@@ -108,9 +121,9 @@ def _nominal_control(log, number):
     (u,) = _need(log, "nominal/u")
     fig, ax = new_figure(FIGURES_BY_NUMBER[number].caption)
     ax.plot(_samples(u.shape[0]), u[:, 1], drawstyle="steps-post", label=r"$\delta_E^{nom}$")
-    ax.set_xlabel("sample")
+    ax.set_xlabel(SAMPLE_LABEL)
     # rad on msev's aircraft; JSBSim's normalised command (−1…1) has no unit
-    ax.set_ylabel(rf"$\delta_E$ [{_unit_text(log, 'nominal/u', 'rad')}]")
+    ax.set_ylabel(rf"$\delta_E$ {unit_label(log.units.get('nominal/u', 'rad'))}")
     return fig
 
 
@@ -119,8 +132,9 @@ def _deflection(log, number):
     (d,) = _need(log, "nominal/deflection")
     fig, ax = new_figure(FIGURES_BY_NUMBER[number].caption)
     ax.plot(_samples(d.size), d, label=r"$Z - Z^{nom}$")
-    ax.set_xlabel("sample")
-    ax.set_ylabel("deflection [m]")
+    ax.set_xlabel(SAMPLE_LABEL)
+    ax.set_ylabel(f"deflection $Z - Z^{{nom}}$ {unit_label(log.units.get('nominal/deflection', 'm'))}"
+                  f"\n{Z_SIGN}")  # fmt: skip
     return fig
 
 
@@ -163,9 +177,18 @@ def _tracking_error(log, number, case):
     (e,) = _need(log, path)
     fig, ax = new_figure(FIGURES_BY_NUMBER[number].caption)
     ax.plot(_samples(e.size), e, label=f"{case}")
-    ax.set_xlabel("sample")
-    ax.set_ylabel(f"tracking error [{_unit_text(log, path, 'm')}]")
+    ax.set_xlabel(SAMPLE_LABEL)
+    ax.set_ylabel(tracking_error_label(log, log.units.get(path, "m")))
     return fig
+
+
+def tracking_error_label(log, units="m", text="tracking error") -> str:
+    """The y label of the tracking error of ``log`` (in ``units``): ``tracking error [-]``; for an
+    aircraft's, whose output is Z (:func:`~msev_cli.report.log_values.output_is_z`), the
+    difference and its sign on a second line: ``tracking error Z − Z_ref [m]`` / :data:`Z_SIGN`."""
+    if not output_is_z(log):
+        return f"{text} {unit_label(units)}"
+    return f"{text} $Z - Z_{{\\mathrm{{ref}}}}$ {unit_label(units)}\n{Z_SIGN}"
 
 
 def _running_mean(values, width):
@@ -206,15 +229,15 @@ def _correction(log, number, case):
     if bound is not None and (clips or reached):
         share = f", clipped on {100 * fraction:.3g} % of steps" if clips else ""
         style = {"color": "0.45", "ls": "--", "lw": 0.8, "zorder": 2}
-        ax.axhline(bound, label=f"bounds ±{bound:.4g} {unit}{share}", **style)
+        ax.axhline(bound, label=f"bounds {with_unit(f'±{bound:.4g}', unit)}{share}", **style)
         ax.axhline(-bound, label="_bound", **style)
         top = 1.12 * max(bound, float(finite.max()))
         ax.set_ylim(-top, top)
     if clips:
-        at = f" at ±{bound:.4g} {unit} (dashed)" if bound is not None else ""
+        at = f" at {with_unit(f'±{bound:.4g}', unit)} (dashed)" if bound is not None else ""
         add_note(fig, f"Δu clipped{at} on {clips} of {steps} steps ({100 * fraction:.3g} %).")
-    ax.set_xlabel("sample")
-    ax.set_ylabel(f"correction {input_symbol(log)} [{unit}]")
+    ax.set_xlabel(SAMPLE_LABEL)
+    ax.set_ylabel(f"correction {input_symbol(log)} {unit_label(unit)}")
     if len(ax.get_legend_handles_labels()[0]) > 1:
         legend_above(ax, markerscale=3)
     return fig
@@ -295,8 +318,8 @@ def fig13(log):
     for i in range(n):
         ax.plot(k, theta[:, i], label=rf"$\hat{{a}}_{{{i + 1}}}$")
     _after_burn_in(ax, [theta[:, i] for i in range(n)])
-    ax.set_xlabel("sample")
-    ax.set_ylabel(r"estimated $a_i$ [-]")
+    ax.set_xlabel(SAMPLE_LABEL)
+    ax.set_ylabel(rf"estimated $a_i$ {unit_label(log.units.get('cases/adaptive/theta', '1'))}")
     legend_above(ax, ncol=min(n + 1, 7))
     return fig
 
@@ -343,7 +366,7 @@ def fig15(log):
     gust = np.atleast_2d(gust)
     fig, ax = new_figure(FIGURES_BY_NUMBER[15].caption)
     ax.plot(_samples(gust.shape[0]), gust[:, 1], label="$v_g$")
-    ax.set_xlabel("sample")
+    ax.set_xlabel(SAMPLE_LABEL)
     ax.set_ylabel("v [m/s]")
     return fig
 

@@ -1,5 +1,6 @@
 """Values read out of one log for the figures and tables: config keys, the disturbance, the model
-order of a case's Θ̂ and the metrics of a case.
+order of a case's Θ̂, the metrics of a case, the sample time, the plant flown, and how a unit is
+written (:func:`unit_text`: the one place that decides how a dimensionless unit reads).
 
 Nothing here knows the case names: a case is whatever the log lists (:attr:`RunLog.cases`), and a
 value that a case did not log (a model-free law has no ``theta`` and no ``time_constant``) is None
@@ -14,6 +15,7 @@ from ..metrics import case_metrics, time_constant_agreement
 
 __all__ = [
     "COUNTS",
+    "DIMENSIONLESS",
     "METRICS",
     "PIVOTED",
     "case_metric_values",
@@ -24,9 +26,44 @@ __all__ = [
     "du_bound",
     "has_nominal",
     "input_symbol",
+    "mixed_plants",
     "model_order",
     "nominal_horizon",
+    "output_is_z",
+    "plant_identity",
+    "sample_time",
+    "unit_label",
+    "unit_text",
+    "with_unit",
 ]
+
+DIMENSIONLESS = "-"
+"""How the report writes the unit of a dimensionless quantity (logged as ``1``): always in brackets,
+``[-]``, on an axis (``tracking error [-]``), after a value (``±0.04 [-]``) and in the summary."""
+
+#: Spellings of "no unit" that logs and older code use: the log's ``1``, none, and the ways the
+#: report wrote it before (issue 23: "-", "[1]", nothing and "[-]" on one JSBSim report).
+_NO_UNIT = {None, "", "1", "-", "[-]", "[1]", "–", "dimensionless"}
+
+
+def unit_text(units) -> str:
+    """The unit as the report writes it: ``"m"``, ``"rad"``, ``"%"``; :data:`DIMENSIONLESS` for a
+    dimensionless one (``1``, none, ``-``, ``[1]``, ...)."""
+    text = None if units is None else str(units).strip()
+    return DIMENSIONLESS if text in _NO_UNIT else text
+
+
+def unit_label(units) -> str:
+    """The unit of an axis or a colour bar, in brackets: ``"[m]"``, ``"[-]"``."""
+    return f"[{unit_text(units)}]"
+
+
+def with_unit(value, units) -> str:
+    """A value and its unit: ``"0.004 rad"``, ``"150.4 m"``, ``"0 %"``; ``"0.04 [-]"`` for a
+    dimensionless one (a bare ``-`` after a number would read as a dash)."""
+    unit = unit_text(units)
+    return f"{value} [{unit}]" if unit == DIMENSIONLESS else f"{value} {unit}"
+
 
 #: Metric columns of the tables: name -> (label, units key). ``"output"`` and ``"input"`` take the
 #: units of the log's tracking error and input correction; others are literal units.
@@ -37,7 +74,7 @@ METRICS = {
     "saturation_pct": ("saturation", "%"),
     "du_clips": ("steps with Δu clipped at du_max", "steps"),
     "du_clip_pct": ("Δu clipped at du_max", "%"),
-    "time_constant_agreement": ("time-constant agreement, median |ln(τ_ARMAX/τ_lin)|", "1"),
+    "time_constant_agreement": ("time-constant agreement", "1"),
 }
 
 #: Metrics that are counts of steps: tabulated beside their percentage, but neither pivoted nor
@@ -67,6 +104,67 @@ def case_units(logs) -> dict:
 #: The input's symbol for a log written before msev recorded ``input_symbol``, by its plant kind:
 #: the elevator of the aircraft kinds; Δu, the paper's generic input, for any other kind.
 _OLD_INPUT_SYMBOLS = {"aircraft": r"$\delta_E$", "jsbsim": r"$\delta_E$"}
+
+#: The plant kinds that fly an aircraft, whose output is Z (NED, down).
+_AIRCRAFT_KINDS = frozenset(_OLD_INPUT_SYMBOLS)
+
+
+def sample_time(log):
+    """The sample time T of a log [s]: the config's ``T``; else the spacing of ``/time``; None
+    when neither tells (then a figure has no axis in seconds)."""
+    value = log.config.get("T")
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        value = None
+    if value is not None and np.isfinite(value) and value > 0:
+        return value
+    time = log.data.get("time")
+    if time is not None and np.size(time) >= 2:
+        step = float(np.median(np.diff(np.asarray(time, dtype=float).ravel())))
+        if np.isfinite(step) and step > 0:
+            return step
+    return None
+
+
+def output_is_z(log) -> bool:
+    """Whether the log's output is the aircraft's Z (NED, down): a log with a nominal trajectory,
+    or one of an aircraft kind. Its tracking error is then Z − Z_ref, negative above the
+    reference, and its deflection Z − Z_nom likewise."""
+    return has_nominal(log) or log.plant_kind in _AIRCRAFT_KINDS
+
+
+def plant_identity(log) -> str:
+    """The plant a log flew, as one short text: its kind (the root attribute ``plant_kind``), and
+    the aircraft or model when the config names one (``plant.aircraft``, else ``plant.name``, when
+    it differs from the kind): ``"jsbsim f16"``, ``"aircraft aerosonde"``, ``"armax"``."""
+    section = log.config.get("plant")
+    section = section if isinstance(section, dict) else {}
+    kind = log.plant_kind or str(section.get("kind", "")) or "?"
+    name = section.get("aircraft") or section.get("name")
+    name = "" if name in (None, "") else str(name)
+    return kind if not name or name == kind else f"{kind} {name}"
+
+
+def mixed_plants(logs, width=91):
+    """When the readable ``logs`` flew more than one plant (:func:`plant_identity`: the kind, the
+    aircraft or model), one line that says which and in how many logs each, at most ``width``
+    characters: ``"the logs mix 3 plants: jsbsim 737 (20 logs), jsbsim c172x (20), jsbsim f16
+    (20)"``; None when they all flew one. (The report's tables and figures put them together.)"""
+    counts = {}
+    for log in logs:
+        if log.readable:
+            name = plant_identity(log)
+            counts[name] = counts.get(name, 0) + 1
+    if len(counts) < 2:
+        return None
+    items = [f"{name} ({n}{(' log' if n == 1 else ' logs') if i == 0 else ''})"
+             for i, (name, n) in enumerate(sorted(counts.items()))]  # fmt: skip
+    text = f"the logs mix {len(counts)} plants: " + ", ".join(items)
+    if len(text) > width:
+        cut = text.rfind(", ", 0, width - 2)
+        text = text[:cut] + ", …"
+    return text
 
 
 def input_symbol(log) -> str:

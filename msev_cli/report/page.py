@@ -23,6 +23,7 @@ from pathlib import Path
 import yaml
 
 from .. import __version__
+from .log_values import mixed_plants
 from .tables import format_value
 
 __all__ = ["FigureEntry", "TableEntry", "write_index", "INDEX_NAME"]
@@ -232,7 +233,8 @@ def write_index(out_dir, root, runs, figures, skipped, tables) -> Path:
     runs : list of msev_cli.log.RunLog
     figures : list of FigureEntry
     skipped : list of str
-        One line per paper figure that no log could provide.
+        One line per paper figure that no log could provide, and per sweep figure not drawn
+        (those start with ``sweep_``; they are listed in the sweep's section).
     tables : list of TableEntry
 
     Returns
@@ -250,6 +252,11 @@ def write_index(out_dir, root, runs, figures, skipped, tables) -> Path:
         f"{len(figures)} figure(s), {len(tables)} table(s). msev {_e(__version__)}.</p>"
     )
     body.append('<p id="image-check">Checking images…</p>')
+    mixed = mixed_plants(runs)
+    if mixed:
+        body.append(f'<p class="failed" id="mixed-plants">Warning: {_e(mixed)}. Their tables and '
+                    "figures put them together; report each plant's runs on their own to compare "
+                    "within one.</p>")  # fmt: skip
     # (id, heading, figures): a sweep's own figures first, then the comparison, then the paper's
     sections = [("s-sweep", "Sweep figures", sweep)] if sweep else []
     if comparison:
@@ -266,12 +273,17 @@ def write_index(out_dir, root, runs, figures, skipped, tables) -> Path:
             for r in problems
         ]
         body.append("</ul>")
+    not_drawn = {"s-figures": [line for line in skipped if not line.startswith("sweep_")]}
+    sweep_notes = [line for line in skipped if line.startswith("sweep_")]
+    not_drawn["s-sweep" if sweep else "s-figures"] = (
+        sweep_notes if sweep else not_drawn["s-figures"] + sweep_notes
+    )
     for key, heading, entries in sections:
         body.append(f'<h2 id="{key}">{_e(heading)}</h2>')
         body += _rows(entries)
-        if key == "s-figures" and skipped:
+        if not_drawn.get(key):
             body.append("<h3>Not drawn</h3><ul>")
-            body += [f"<li>{_e(line)}</li>" for line in skipped]
+            body += [f"<li>{_e(line)}</li>" for line in not_drawn[key]]
             body.append("</ul>")
     body.append('<h2 id="s-tables">Tables</h2>')
     body += [_table(t) for t in tables]

@@ -45,15 +45,25 @@ def ci95(values) -> float:
 
 
 def _metric_frame(jobs):
-    """Readable jobs with each case metric masked (NaN) where that case did not complete."""
-    frame = jobs[jobs["status"] != "unreadable"].copy()
+    """Readable jobs with each case metric masked (NaN) where that case did not complete.
+
+    The masked columns replace the old ones in one ``pd.concat``, not one assignment each: a
+    sweep of 9 cases has 60 metric columns, and as many assignments fragment the frame (pandas'
+    PerformanceWarning)."""
+    frame = jobs[jobs["status"] != "unreadable"]
+    masked = {}
     for case in cases_of(jobs):
         ok = frame[f"{case}.status"] == "complete"
         for metric in METRICS:
             col = f"{case}.{metric}"
             if col in frame:
-                frame[col] = frame[col].where(ok)
-    return frame
+                masked[col] = frame[col].where(ok)
+    if not masked:
+        return frame.copy()
+    rest = frame.drop(columns=list(masked))
+    out = pd.concat([rest, pd.DataFrame(masked, index=frame.index)], axis=1)[list(frame.columns)]
+    out.attrs = dict(jobs.attrs)
+    return out
 
 
 def aggregate(jobs, keys):
@@ -122,12 +132,15 @@ def summary_table(jobs):
     keys = [k for k in factor_columns_of(jobs) if k != SEED and k in varying]
     keys = keys or [k for k in (HORIZON, ORDER) if k in jobs]
     numeric = aggregate(jobs, keys)
-    display = numeric[["runs", "seeds"]].copy()
+    cells = {}  # every column at once: one insert per column fragments a frame of 9 cases
     for case in cases_of(jobs):
         for metric in metrics_of(jobs, case):
             mean = numeric[f"{case}.{metric}.mean"]
             ci = numeric[f"{case}.{metric}.ci95"]
-            display[f"{case}.{metric}"] = [_pm(m, c) for m, c in zip(mean, ci, strict=True)]
+            cells[f"{case}.{metric}"] = [_pm(m, c) for m, c in zip(mean, ci, strict=True)]
+    display = pd.concat(
+        [numeric[["runs", "seeds"]], pd.DataFrame(cells, index=numeric.index)], axis=1
+    )
     return numeric, display
 
 

@@ -13,18 +13,43 @@ What the figures promise:
 - one legend per figure, above the panels and outside them, so that it covers no data;
 - a heat map's colour bar runs from the smallest to the largest value shown, no further; a panel
   whose values differ by less than :data:`MIN_SPAN` of their size is a constant field: its cells
-  are one neutral colour, with the value written beside the panel instead of a colour bar.
+  are one neutral colour, with the value written beside the panel instead of a colour bar; a heat
+  map whose every panel is constant (a saturation of 0 % everywhere) is not drawn at all, and a
+  line says so instead (``notes``);
+- every label fits the figure: a long metric label is broken into lines
+  (:func:`~msev_cli.report.figure_style.wrap_label`), and its symbols are mathtext
+  (:data:`AXIS_LABELS`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .figure_style import STYLE, add_note, new_figure
-from .log_values import METRICS
+from .figure_style import STYLE, add_note, new_figure, wrap_label
+from .log_values import DIMENSIONLESS, METRICS, unit_label, unit_text, with_unit
 from .sweep_aggregation import pivots
 
-__all__ = ["CONSTANT_COLOUR", "LINESTYLES", "MARKERS", "MIN_SPAN", "is_constant", "sweep_figures"]
+__all__ = [
+    "AXIS_LABELS",
+    "CONSTANT_COLOUR",
+    "LINESTYLES",
+    "MARKERS",
+    "MIN_SPAN",
+    "is_constant",
+    "sweep_figures",
+]
+
+AXIS_LABELS = {
+    "time_constant_agreement":
+        r"time-constant agreement, median $|\ln(\tau_{\mathrm{ARMAX}}/\tau_{\mathrm{lin}})|$",
+}  # fmt: skip
+"""The axis and colour-bar label of a metric, where it says more than the metric's name in
+:data:`~msev_cli.report.log_values.METRICS` (which the captions use): mathtext, never a raw
+``τ_ARMAX``."""
+
+LABEL_CHARS = 34
+"""Characters per line of a sweep figure's y or colour-bar label (a 3.6 in tall figure holds
+about 40 at 10 pt): a longer label is broken into lines."""
 
 MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*", "h", "<", ">")
 """Markers of the lines of a panel, in the order of the lines (one per n, or one per N)."""
@@ -37,14 +62,20 @@ CONSTANT_COLOUR = "#d9d9d9"
 
 
 def _metric_label(metric, units) -> str:
-    """``"RMS tracking error [m]"`` for a metric and the sweep's output/input units."""
-    label, key = METRICS[metric]
-    unit = units.get(key, key)
-    unit = "-" if unit in ("1", "") else unit
-    return f"{label} [{unit}]"
+    """``"RMS tracking error [m]"`` for a metric and the sweep's output/input units; a long one
+    (:data:`AXIS_LABELS`) in lines of :data:`LABEL_CHARS`."""
+    name, key = METRICS[metric]
+    label = AXIS_LABELS.get(metric, name)
+    return wrap_label(f"{label} {unit_label(units.get(key, key))}", LABEL_CHARS)
 
 
-def sweep_figures(jobs, units=None, table=None):
+def _metric_unit(metric, units) -> str:
+    """The unit of a metric as written (:func:`~msev_cli.report.log_values.unit_text`)."""
+    key = METRICS[metric][1]
+    return unit_text(units.get(key, key))
+
+
+def sweep_figures(jobs, units=None, table=None, notes=None):
     """Each metric against N (one line per n) and against n (one line per N), one panel per case,
     and a heat map over N × n, wherever the sweep spans them.
 
@@ -56,6 +87,9 @@ def sweep_figures(jobs, units=None, table=None):
         ``{"output": "m", "input": "rad"}``, the units of the tracking error and the correction.
     table : list of Pivot, optional
         :func:`~msev_cli.report.sweep_aggregation.pivots` of ``jobs``, when the caller has them.
+    notes : list, optional
+        Where a line is appended for each figure not drawn, and why (a heat map whose every
+        panel is a constant field).
 
     Returns
     -------
@@ -68,10 +102,10 @@ def sweep_figures(jobs, units=None, table=None):
     import matplotlib
 
     with matplotlib.rc_context(STYLE):
-        return _sweep_figures(jobs, units, table)
+        return _sweep_figures(jobs, units, table, notes if notes is not None else [])
 
 
-def _sweep_figures(jobs, units, table):
+def _sweep_figures(jobs, units, table, notes):
     units = {"output": "m", "input": "rad", **(units or {})}
     table = pivots(jobs) if table is None else table
     out = []
@@ -83,7 +117,7 @@ def _sweep_figures(jobs, units, table):
         if not panels:
             continue
         label = _metric_label(metric, units)
-        name = label.split(" [")[0]
+        name = METRICS[metric][0]
         shown = [_drop_empty(p.mean, p.ci)[0] for p in panels]
         spans_n = max(len(m.index) for m in shown) >= 2
         spans_order = max(len(m.columns) for m in shown) >= 2
@@ -99,12 +133,69 @@ def _sweep_figures(jobs, units, table):
             out.append((f"sweep_{metric}_vs_order{suffix}", title, fig))
         if spans_n and spans_order:
             title = f"{name} over N × n{where}"
-            out.append((f"sweep_{metric}_heatmap{suffix}", title, _heatmap(panels, title, label)))
+            stem = f"sweep_{metric}_heatmap{suffix}"
+            unit = _metric_unit(metric, units)
+            constant = _constant_text(panels, unit)
+            if constant is not None:
+                notes.append(f"{stem} not drawn: constant, {constant}")
+                continue
+            out.append((stem, title, _heatmap(panels, title, label, unit)))
     return out
 
 
-def _size(panels):
-    return (6.4, 3.6) if len(panels) <= 2 else (9.6, 3.6)
+def _constant_text(panels, unit):
+    """None when some panel of a heat map varies; else the values of its constant fields:
+    ``"0 % in every case"``, or ``"adaptive 1.2, fixed 3.4 m"``."""
+    values = []
+    for p in panels:
+        mean, _ = _drop_empty(p.mean, p.ci)
+        finite = mean.to_numpy(dtype=float)
+        finite = finite[np.isfinite(finite)]
+        if not is_constant(finite):
+            return None
+        values.append((p.case, finite))
+    texts = {case: _value_text(v) for case, v in values}
+    if len(set(texts.values())) == 1:
+        return f"{with_unit(next(iter(texts.values())), unit)} in every case"
+    return with_unit(", ".join(f"{c} {t}" for c, t in texts.items()), unit)
+
+
+def _value_text(values) -> str:
+    """A constant field's value, or its range when it is constant only within :data:`MIN_SPAN`
+    (``"1.2 to 1.21"``)."""
+    if values.size == 0:
+        return "empty"
+    lo, hi = f"{float(values.min()):.4g}", f"{float(values.max()):.4g}"
+    return lo if lo == hi else f"{lo} to {hi}"
+
+
+PANELS_PER_ROW = 3
+"""Panels in a row of a sweep figure: more cases than that take more rows (four take two rows of
+two), so that a panel keeps the width its labels need."""
+
+
+def _grid(panels):
+    """``(nrows, ncols, figsize)`` of a figure of one panel per case: one row of up to
+    :data:`PANELS_PER_ROW` (6.4 in wide for two, 9.6 in for three), and 2.6 in more in height for
+    each further row."""
+    n = len(panels)
+    ncols = n if n <= PANELS_PER_ROW else (2 if n == 4 else PANELS_PER_ROW)
+    nrows = -(-n // ncols)
+    return nrows, ncols, ((6.4 if ncols <= 2 else 9.6), 1.0 + 2.6 * nrows)
+
+
+def _panel_axes(title, panels):
+    """A figure of :func:`_grid` and its Axes, one per panel, row by row (the unused places of
+    the last row removed), and whether each is the first or last of its row."""
+    nrows, ncols, size = _grid(panels)
+    fig, axes = new_figure(title, nrows, ncols, figsize=size)
+    axes = list(np.atleast_1d(axes).ravel())
+    for ax in axes[len(panels) :]:
+        ax.remove()
+    axes = axes[: len(panels)]
+    first = [i % ncols == 0 for i in range(len(axes))]
+    last = [i % ncols == ncols - 1 or i == len(axes) - 1 for i in range(len(axes))]
+    return fig, axes, first, last
 
 
 MIN_SPAN = 0.02
@@ -146,8 +237,7 @@ def _line_style(j):
 
 
 def _against(panels, title, label, axis):
-    fig, axes = new_figure(title, 1, len(panels), figsize=_size(panels))
-    axes = np.atleast_1d(axes).ravel()
+    fig, axes, first, _ = _panel_axes(title, panels)
     other = "n" if axis == "N" else "N"
     # one style per line label over all panels, so that one legend serves every panel
     keys = []
@@ -155,7 +245,7 @@ def _against(panels, title, label, axis):
         mean, _ = _drop_empty(p.mean, p.ci)
         keys += [c for c in (mean.columns if axis == "N" else mean.index) if c not in keys]
     keys = sorted(keys)
-    for ax, p in zip(axes, panels, strict=True):
+    for ax, p, starts in zip(axes, panels, first, strict=True):
         mean, ci = _drop_empty(p.mean, p.ci)
         mean, ci = (mean, ci) if axis == "N" else (mean.T, ci.T)
         x = np.asarray(mean.index, dtype=float)
@@ -174,7 +264,7 @@ def _against(panels, title, label, axis):
         ax.set_xlabel("prediction horizon N" if axis == "N" else "model order n")
         ax.set_xticks(x)
         ax.set_xticklabels([f"{v:g}" for v in x])
-        if ax is axes[0]:
+        if starts:
             ax.set_ylabel(label)
     _figure_legend(fig, axes)
     add_note(fig, "Lines with the same values show as nested markers.")
@@ -225,14 +315,14 @@ def _drop_empty(mean, ci):
     return mean.loc[rows, cols], ci.reindex_like(mean).loc[rows, cols]
 
 
-def _heatmap(panels, title, label):
+def _heatmap(panels, title, label, unit=None):
     from matplotlib.colors import ListedColormap
 
-    fig, axes = new_figure(title, 1, len(panels), figsize=_size(panels))
-    axes = np.atleast_1d(axes).ravel()
-    unit = label.rsplit(" [", 1)[1].rstrip("]") if " [" in label else ""
-    unit = "" if unit == "-" else unit
-    for ax, p in zip(axes, panels, strict=True):
+    fig, axes, first, last = _panel_axes(title, panels)
+    if unit is None:  # the unit that the label ends with: "x [%]" -> "%"
+        tail = label.replace("\n", " ").rsplit(" [", 1)
+        unit = tail[1].rstrip("]") if len(tail) == 2 else DIMENSIONLESS
+    for ax, p, starts, ends in zip(axes, panels, first, last, strict=True):
         mean, _ = _drop_empty(p.mean, p.ci)
         values = mean.to_numpy(dtype=float)
         finite = values[np.isfinite(values)]
@@ -253,7 +343,7 @@ def _heatmap(panels, title, label):
         ax.set_yticks(range(values.shape[0]))
         ax.set_yticklabels([str(i) for i in mean.index])
         ax.set_xlabel("model order n")
-        if ax is axes[0]:
+        if starts:
             ax.set_ylabel("prediction horizon N")
         ax.set_title(p.case, fontsize=9)
         for i in range(values.shape[0]):
@@ -265,15 +355,16 @@ def _heatmap(panels, title, label):
                             fontsize=8, color=color)  # fmt: skip
         if constant:
             same = f"{lo:.4g}" == f"{hi:.4g}"
-            text = (f"constant: {lo:.4g} {unit}" if same
-                    else f"constant within {MIN_SPAN:.0%}:\n{lo:.4g} to {hi:.4g} {unit}")  # fmt: skip
-            if ax is axes[-1]:  # where the colour bar's label would be
+            text = (f"constant: {with_unit(f'{lo:.4g}', unit)}" if same
+                    else f"constant within {MIN_SPAN:.0%}:\n"
+                         f"{with_unit(f'{lo:.4g} to {hi:.4g}', unit)}")  # fmt: skip
+            if ends:  # where the colour bar's label would be
                 text = f"{label}\n{text}"
             # beside the panel, where the colour bar would be (a label, not one of its texts)
             side = ax.secondary_yaxis("right")
             side.set_yticks([])
             side.set_ylabel(text.rstrip(), fontsize=8)
             continue
-        bar = fig.colorbar(image, ax=ax, label=label if ax is axes[-1] else None)
+        bar = fig.colorbar(image, ax=ax, label=label if ends else None)
         bar.ax.ticklabel_format(useOffset=False)
     return fig

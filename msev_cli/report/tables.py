@@ -15,12 +15,13 @@ import numpy as np
 import pandas as pd
 
 from ..innovations import split_theta
-from .log_values import COUNTS, METRICS, case_metric_values, model_order
+from .log_values import COUNTS, METRICS, case_metric_values, model_order, unit_label
 
 __all__ = [
     "case_table",
     "cases_table",
     "compact_legend",
+    "compact_over_runs",
     "compact_table",
     "format_value",
     "to_latex",
@@ -214,10 +215,71 @@ def compact_legend(units=None, width=COMPACT_WIDTH) -> str:
     str
     """
     units = {"output": "m", "input": "rad", **(units or {})}
-    text = (f"e: tracking error [{units['output']}], Δu: correction [{units['input']}], sat: "
-            "input at a bound, clips: steps with Δu clipped at du_max, τ agr.: median "
-            "|ln(τ_ARMAX/τ_lin)|")  # fmt: skip
+    text = (f"e: tracking error {unit_label(units['output'])}, Δu: correction "
+            f"{unit_label(units['input'])}, sat: input at a bound, clips: steps with Δu clipped at "
+            "du_max, τ agr.: median |ln(τ_ARMAX/τ_lin)|")  # fmt: skip
     return "\n".join(textwrap.wrap(text, width, initial_indent="   ", subsequent_indent="   "))
+
+
+#: The columns of :func:`compact_over_runs`: a column of :func:`cases_table` -> its short header.
+OVER_RUNS = {
+    "rms_tracking_error": "rms e",
+    "max_tracking_error": "max |e|",
+    "rms_correction": "rms Δu",
+    "saturation_pct": "sat %",
+    "du_clip_pct": "clip %",
+    "time_constant_agreement": "τ agr.",
+}
+
+
+def compact_over_runs(cases, width=COMPACT_WIDTH) -> str:
+    """The terminal summary of many runs: one row per case over every run that has it, in the
+    order the runs ran them. Columns: the runs, how many failed, the RMS tracking error's mean,
+    smallest and largest, and the mean of the other metrics, over the runs in which the case
+    completed (4 significant digits). A line under it says so; no line is wider than ``width``.
+
+    Parameters
+    ----------
+    cases : pandas.DataFrame
+        :func:`cases_table` of the runs, indexed by (``run``, ``case``).
+    width : int
+
+    Returns
+    -------
+    str
+    """
+    frame = cases.reset_index()
+    order = list(dict.fromkeys(frame["case"]))
+    header = ["case", "runs", "failed", "rms e", "min", "max"]
+    metrics = [m for m in OVER_RUNS if m in frame and m != "rms_tracking_error"]
+    header += [OVER_RUNS[m] for m in metrics]
+    rows = []
+    for case in order:
+        part = frame[frame["case"] == case]
+        done = part[part["status"] == "complete"]
+        rms = done["rms_tracking_error"].astype(float) if "rms_tracking_error" in done else None
+        cells = [case, str(len(part)), str(int((part["status"] != "complete").sum()))]
+        for stat in ("mean", "min", "max"):
+            value = getattr(rms, stat)() if rms is not None and rms.notna().any() else np.nan
+            cells.append(format_value(float(value)))
+        for metric in metrics:
+            col = done[metric].astype(float)
+            cells.append(format_value(float(col.mean()) if col.notna().any() else np.nan))
+        rows.append(cells)
+    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(header)]
+    room = max(8, width - sum(w + 2 for w in widths[1:]))
+    widths[0] = min(widths[0], room)
+
+    def line(cells):
+        first = cells[0] if len(cells[0]) <= widths[0] else cells[0][: widths[0] - 1] + "…"
+        rest = [c.rjust(w) for c, w in zip(cells[1:], widths[1:], strict=True)]
+        return "  ".join([first.ljust(widths[0]), *rest]).rstrip()
+
+    out = [line(header), *(line(r) for r in rows)]
+    note = ("per case over the runs: rms e's mean, min and max, and the other metrics' mean, over "
+            "the runs in which the case completed")  # fmt: skip
+    out += textwrap.wrap(note, width, initial_indent="   ", subsequent_indent="   ")
+    return "\n".join(out)
 
 
 # --------------------------------------------------------------------------------------------
