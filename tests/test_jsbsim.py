@@ -146,7 +146,7 @@ def _in_fork(work, timeout=300):
     """``work()`` (a picklable result) run in a forked copy of this process."""
     import pickle
 
-    from msev_cli.plant.jsbsim.fdm import fork_finish, fork_start
+    from msev_cli.plant.jsbsim.fork import fork_finish, fork_start
 
     data = fork_finish(fork_start(lambda: pickle.dumps(work())), timeout)
     assert data, "the forked copy failed or took too long"
@@ -246,7 +246,7 @@ def test_the_central_differences_are_exact_on_jsbsims_known_kinematics(compose):
 
 def _fglinearization(flight):
     """JSBSim's own FGLinearization of the flight now, in a forked copy."""
-    from msev_cli.plant.jsbsim.fdm import quiet
+    from msev_cli.plant.jsbsim.fork import quiet
 
     def work():
         with quiet():

@@ -37,10 +37,7 @@ loads it. See ``docs/aircraft.md`` (JSBSim).
 
 from __future__ import annotations
 
-import contextlib
 import math
-import os
-import pickle
 import shutil
 import struct
 import tempfile
@@ -51,15 +48,16 @@ import numpy as np
 
 from ... import state as st
 from ...errors import MsevError
+from .fork import fork_finish, fork_start, quiet
+from .linearize import ELEVATOR_STEP as ELEVATOR_STEP  # re-exported
+from .linearize import LINEARIZATION_METHOD as LINEARIZATION_METHOD
+from .linearize import LINEARIZE_TIMEOUT as LINEARIZE_TIMEOUT
+from .linearize import LONGITUDINAL as LONGITUDINAL
+from .linearize import Linearization
+from .units import FT, INCH, LB
 
 __all__ = ["FT", "Flight", "TrimError", "inner_loops_xml", "sanitized_copy"]
 
-#: metres per foot
-FT = 0.3048
-#: kilograms per pound (mass)
-LB = 0.45359237
-#: metres per inch
-INCH = 0.0254
 #: The name of msev's point mass in the mass balance (the truth's mismatch).
 POINT_MASS = "msev mismatch"
 #: The reasons of :meth:`Flight.domain_error`.
@@ -69,38 +67,6 @@ DOMAIN_REASONS = {
     3: "|theta| exceeded plant.domain.max_theta_deg",
     4: "the angle of attack exceeded plant.domain.max_alpha_deg",
 }
-
-
-#: Seconds a linearisation (:meth:`Flight.jacobian` in a forked copy) may take before it is
-#: given up (its time constant is then NaN): a guard, not a limit met. It takes 5–10 ms of CPU
-#: (12 restarts) besides the fork. JSBSim 1.3.3's own FGLinearization, which msev used before,
-#: took 1–17 s and at some states never returned: FGStateSpace::numericalJacobian wraps a
-#: difference of derivatives with ``while (diff > pi) diff -= 2 pi``, which does not end for a
-#: huge one.
-LINEARIZE_TIMEOUT = 60.0
-
-#: What /linearization@method records.
-LINEARIZATION_METHOD = (
-    "central differences of JSBSim's state derivative on forked copies (eq. 29 state, "
-    "quasi-static engine and FCS)"
-)
-
-#: The states whose columns :meth:`Flight.jacobian` differences by default: the longitudinal
-#: ones, u, w, q, theta and Z (X enters no equation: flat Earth, no loop on it). The lateral
-#: states v, p, r, phi, psi and Y are held at the point (their columns zero, so their modes are
-#: integrators, which the time constant leaves out): the c172x's asymmetric trim couples msev's
-#: lateral position loop into the slow longitudinal modes, which the residue test of
-#: :mod:`msev_cli.time_constants` would then not separate.
-LONGITUDINAL = (st.U, st.W, st.Q, st.THETA, st.Z)
-#: The steps of :meth:`Flight.jacobian`'s central differences, in the state order of eq. (29):
-#: the body velocities as a fraction of the trimmed true airspeed, then p, q, r [rad/s],
-#: phi, psi, theta [rad], X, Y, Z [m].
-JACOBIAN_STEP = {"velocity_fraction": 1e-5, "rate": 1e-5, "angle": 1e-5, "position": 0.01}
-#: The step of the elevator command ``fcs/elevator-cmd-norm`` (normalised) for b = df/d(delta_E).
-ELEVATOR_STEP = 1e-5
-#: Iterations of :meth:`Flight.settle` before a restart counts as failed, and its tolerance on
-#: the change of the derivative (relative, plus the same absolute).
-SETTLE_MAX, SETTLE_TOL = 50, 1e-12
 
 
 class TrimError(MsevError):
@@ -200,83 +166,7 @@ def sanitized_copy(aircraft, source_dir, dest, hysteresis=True):
     return engines
 
 
-@contextlib.contextmanager
-def quiet():
-    """Silence JSBSim's own messages on the standard output (it prints on some trim failures)."""
-    import sys
-
-    sys.stdout.flush()
-    try:
-        fd = sys.stdout.fileno()
-    except (AttributeError, OSError, ValueError):  # no real stdout (e.g. captured by pytest)
-        yield
-        return
-    saved = os.dup(fd)
-    with open(os.devnull, "w") as null:
-        os.dup2(null.fileno(), fd)
-        try:
-            yield
-        finally:
-            os.dup2(saved, fd)
-            os.close(saved)
-
-
-def _read_all(fd, deadline=None):
-    """Everything until the end of ``fd``; None when ``deadline`` (``time.monotonic``) passed."""
-    import select
-    import time
-
-    chunks = []
-    try:
-        while True:
-            if deadline is not None:
-                left = deadline - time.monotonic()
-                if left <= 0 or not select.select([fd], [], [], left)[0]:
-                    return None
-            chunk = os.read(fd, 65536)
-            if not chunk:
-                return b"".join(chunks)
-            chunks.append(chunk)
-    finally:
-        os.close(fd)
-
-
-def fork_start(work):
-    """Run ``work() -> bytes`` in a forked child; returns ``(pid, fd)`` for :func:`fork_finish`."""
-    r, w = os.pipe()
-    pid = os.fork()
-    if pid == 0:  # pragma: no cover - the child
-        code = 0
-        try:
-            os.close(r)
-            data = work()
-            view = memoryview(data)
-            while view:
-                view = view[os.write(w, view) :]
-        except BaseException:  # noqa: BLE001 - the parent sees no data
-            code = 1
-        finally:
-            os._exit(code)
-    os.close(w)
-    return pid, r
-
-
-def fork_finish(handle, timeout=None):
-    """The bytes the child of :func:`fork_start` sent (empty if it failed, or if it had not
-    finished within ``timeout`` seconds: it is then killed)."""
-    import signal
-    import time
-
-    pid, fd = handle
-    data = _read_all(fd, None if timeout is None else time.monotonic() + timeout)
-    if data is None:
-        os.kill(pid, signal.SIGKILL)
-        data = b""
-    os.waitpid(pid, 0)
-    return data
-
-
-class Flight:
+class Flight(Linearization):
     """A loaded JSBSim aircraft flying under msev's inner loops (see the module docstring).
 
     Parameters
@@ -504,142 +394,6 @@ class Flight:
         forked copy of this flight (exact: the same bits as flying it here); NaN outside the
         domain. This flight is left as it was."""
         return self.predict_finish(self.predict_start(de, horizon))
-
-    # --- linearisation: central differences on a forked copy -----------------------------------
-
-    def derivative(self):
-        """JSBSim's own derivative of the state of eq. (29) now, SI: ``accelerations/{u,v,w}dot``
-        and ``{p,q,r}dot`` (body axes, relative to the Earth, as the state),
-        ``velocities/{phi,psi,theta}dot``, the north and east velocities and −``h-dot``."""
-        g = self.fdm.get_property_value
-        return np.array([
-            g("accelerations/udot-ft_sec2") * FT, g("accelerations/vdot-ft_sec2") * FT,
-            g("accelerations/wdot-ft_sec2") * FT, g("accelerations/pdot-rad_sec2"),
-            g("accelerations/qdot-rad_sec2"), g("accelerations/rdot-rad_sec2"),
-            g("velocities/phidot-rad_sec"), g("velocities/psidot-rad_sec"),
-            g("velocities/thetadot-rad_sec"), g("velocities/v-north-fps") * FT,
-            g("velocities/v-east-fps") * FT, -g("velocities/h-dot-fps") * FT,
-        ])  # fmt: skip
-
-    def restart(self, x, de, position):
-        """Put the flight at the state ``x`` of eq. (29) (SI) with the elevator command ``de``
-        and return the settled derivative there (:meth:`settle`; None if it did not settle).
-
-        JSBSim's state cannot be set but through its initial conditions: ``ic/`` (the geodetic
-        ``position = (latitude, longitude)`` [rad] and the altitude −Z, then the Euler angles,
-        then the body velocities and rates) and ``run_ic``, which moves JSBSim's from-start origin
-        to the aircraft; ``msev/y-origin-ft`` keeps Y for the lateral loop. X is not set (no
-        equation has it). The flight is changed: call it on a forked copy."""
-        fdm = self.fdm
-        self.set_elevator(de)
-        fdm["msev/y-origin-ft"] = x[st.Y] / FT
-        fdm["ic/lat-geod-rad"], fdm["ic/long-gc-rad"] = position
-        fdm["ic/h-sl-ft"] = -x[st.Z] / FT
-        for axis in ("north", "east", "down"):
-            fdm[f"ic/vw-{axis}-fps"] = fdm[f"atmosphere/wind-{axis}-fps"]
-        for prop, i in (("ic/phi-rad", st.PHI), ("ic/theta-rad", st.THETA),
-                        ("ic/psi-true-rad", st.PSI), ("ic/u-fps", st.U), ("ic/v-fps", st.V),
-                        ("ic/w-fps", st.W)):  # fmt: skip
-            fdm[prop] = x[i] / FT if i in (st.U, st.V, st.W) else x[i]
-        for prop, i in (("ic/p-rad_sec", st.P), ("ic/q-rad_sec", st.Q), ("ic/r-rad_sec", st.R)):
-            fdm[prop] = x[i]
-        with quiet():
-            fdm.run_ic()
-        return self.settle()
-
-    def settle(self):
-        """The derivative once the engines and the flight-control system have settled at the
-        state now (JSBSim's ``FGStateSpace::run``, bounded): the engines' steady state
-        (``FGPropulsion::GetSteadyState``) and one step without integration in JSBSim's trim
-        mode, in which actuators and rate limits reach their input at once, repeated until the
-        derivative changes by at most :data:`SETTLE_TOL`; None after :data:`SETTLE_MAX`
-        repetitions or on a non-finite value."""
-        fdm, prop = self.fdm, self.fdm.get_propulsion()
-        f = self.derivative()
-        for _ in range(SETTLE_MAX):
-            prop.get_steady_state()
-            fdm.set_trim_status(True)
-            fdm.suspend_integration()
-            try:
-                self._run()
-            finally:
-                fdm.set_trim_status(False)
-                fdm.resume_integration()
-            new = self.derivative()
-            if not np.all(np.isfinite(new)):
-                return None
-            if np.all(np.abs(new - f) <= SETTLE_TOL * (1.0 + np.abs(new))):
-                return new
-            f = new
-        return None
-
-    def jacobian_steps(self):
-        """The steps of :meth:`jacobian` for this flight (:data:`JACOBIAN_STEP`), state order."""
-        s = JACOBIAN_STEP
-        v = s["velocity_fraction"] * self.trim_inputs["airspeed_fps"] * FT
-        return np.array([v, v, v, s["rate"], s["rate"], s["rate"], s["angle"], s["angle"],
-                         s["angle"], s["position"], s["position"], s["position"]])  # fmt: skip
-
-    def jacobian(self, states=LONGITUDINAL, steps=None, de_step=ELEVATOR_STEP, scheme="central"):
-        """``(A, b)``: the Jacobian ``A = df/dx`` (12, 12) of the state derivative of eq. (29)
-        and ``b = df/d(delta_E)`` (12,) of the elevator command at the flight's state now.
-
-        The columns of ``states`` (default :data:`LONGITUDINAL`; the others are zero) and ``b``
-        are central differences ``(f(x + h e_j) - f(x - h e_j)) / 2h`` (``scheme="forward"``:
-        ``(f(x + h e_j) - f(x)) / h``, for the tests), each ``f`` from :meth:`restart`, with
-        the steps ``steps`` (default :meth:`jacobian_steps`) and ``de_step``. msev's inner
-        loops and the aircraft's flight-control system are closed, as in the loop; the engines
-        and the FCS are at their steady state for each state (as in JSBSim's FGLinearization).
-        None if a restart did not settle. The flight is changed: call it on a forked copy
-        (:meth:`linearize_start`)."""
-        g = self.fdm.get_property_value
-        x0 = self.state()
-        de0 = g("fcs/elevator-cmd-norm")
-        position = (g("position/lat-geod-rad"), g("position/long-gc-rad"))
-        h = self.jacobian_steps() if steps is None else np.asarray(steps, dtype=float)
-
-        def f(dx=None, dde=0.0):
-            return self.restart(x0 if dx is None else x0 + dx, de0 + dde, position)
-
-        base = f() if scheme == "forward" else None
-        if scheme == "forward" and base is None:
-            return None
-        A, b = np.zeros((st.N_STATES, st.N_STATES)), np.zeros(st.N_STATES)
-        columns = [(int(j), h[j]) for j in states] + [(None, de_step)]
-        for j, step in columns:
-            dx = np.zeros(st.N_STATES)
-            if j is None:
-                plus = f(dde=step)
-                minus = base if scheme == "forward" else f(dde=-step)
-            else:
-                dx[j] = step
-                plus = f(dx)
-                minus = base if scheme == "forward" else f(-dx)
-            if plus is None or minus is None:
-                return None
-            col = (plus - minus) / (step if scheme == "forward" else 2.0 * step)
-            if j is None:
-                b = col
-            else:
-                A[:, j] = col
-        return A, b
-
-    def linearize_start(self):
-        """Start :meth:`jacobian` of the flight now in a forked copy; see
-        :meth:`linearize_finish`."""
-
-        def work():
-            result = self.jacobian()
-            return pickle.dumps(None if result is None else tuple(np.asarray(m) for m in result))
-
-        return fork_start(work)
-
-    @staticmethod
-    def linearize_finish(handle, timeout=LINEARIZE_TIMEOUT):
-        """``(A, b)`` of :meth:`jacobian`, or None if it failed or took more than ``timeout``
-        seconds (see :data:`LINEARIZE_TIMEOUT`)."""
-        data = fork_finish(handle, timeout)
-        return pickle.loads(data) if data else None
 
 
 #: The commands JSBSim's trim sets, as msev records them.
