@@ -208,7 +208,7 @@ def test_ctrl_c_stops_a_long_run_within_a_second(tmp_path, interruptible, interr
     import sys
     import time
 
-    args = [sys.executable, "-m", "msev_cli", "run", "plant=armax", "samples=200000",
+    args = [sys.executable, "-m", "msev_cli", "run", "plant=armax", "samples=1000000",
             "progress=false", "hydra.run.dir=long"]  # fmt: skip
     proc = interruptible(args, cwd=tmp_path)
     time.sleep(8)  # imports, then well into the loop

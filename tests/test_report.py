@@ -555,7 +555,9 @@ def test_the_summary_of_make_compare_is_one_compact_table(compare_report):
     # issue 23: 20 seeds x 9 cases printed a table per run, 230 lines and more
     root, text = compare_report
     lines = text.splitlines()
-    assert len(lines) < 40 and max(len(line) for line in lines) <= 100, text
+    # the lines that name the folder grow with its path, which is pytest's, not the report's
+    short = [line.replace(str(root), "runs/compare") for line in lines]
+    assert len(lines) < 40 and max(len(line) for line in short) <= 100, text
     assert lines[0] == f"== 22 runs under {root}  [20 complete, 1 failed, 1 unreadable]"
     assert lines[1].startswith("! ") and "not a readable HDF5 file" in lines[1] + lines[2]
     assert any(line.startswith("! seed=120: lqg: step 30:") for line in lines)

@@ -117,7 +117,7 @@ def _loky_workers(parent):
 def test_a_killed_worker_stops_the_sweep_with_a_summary_and_resume_finishes_it(tmp_path, msev):
     args = [
         "run", "-m", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "plant=armax",
-        "model.order=2", "samples=6000", "seed=1,2", "hydra.sweep.dir=sw",
+        "model.order=2", "samples=40000", "seed=1,2", "hydra.sweep.dir=sw",
     ]  # fmt: skip
     env = {**os.environ, "HYDRA_FULL_ERROR": ""}
     proc = subprocess.Popen(
@@ -127,7 +127,7 @@ def test_a_killed_worker_stops_the_sweep_with_a_summary_and_resume_finishes_it(t
     deadline = time.time() + 60
     while len(_loky_workers(proc.pid)) < 2 and time.time() < deadline:
         time.sleep(0.2)
-    time.sleep(2.0)  # both workers are inside their job (about 5 s each)
+    time.sleep(2.0)  # both workers are inside their job (about 10 s each on a quiet machine)
     workers = _loky_workers(proc.pid)
     assert workers, "no joblib worker found"
     os.kill(workers[0], signal.SIGKILL)
