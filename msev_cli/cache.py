@@ -4,6 +4,7 @@ atomically, and the guard that keeps numba's cache of msev's compiled kernels fr
 from __future__ import annotations
 
 import ast
+import functools
 import hashlib
 import json
 import os
@@ -214,18 +215,17 @@ def drop_stale_kernels(kernel) -> bool:
     return dropped
 
 
+@functools.cache
 def check_kernels() -> list[str]:
     """Keep numba's disk cache of every msev kernel fresh: :func:`drop_stale_kernels` on each
     module of :func:`kernel_modules`; the modules whose cache was dropped.
 
-    The compiled path calls it once, before a kernel runs: the simulation
-    (:func:`msev_cli.simulate.simulate`) and the aircraft model
-    (:class:`msev_cli.plant.aircraft.model.Aircraft`); the test suite at its start. It imports
-    the kernel modules (numba compiles nothing until a kernel is called) and does the work once
-    per process.
+    The compiled path calls it before a kernel runs: the simulation
+    (:func:`msev_cli.simulate.run`) and the aircraft model
+    (:meth:`msev_cli.plant.aircraft.model.Aircraft.from_config`, before its trim); the test
+    suite at its start. It imports the kernel modules (numba compiles nothing until a kernel is
+    called) and does the work once per process: later calls return the first one's answer.
     """
-    if _checked_all:
-        return []
     from importlib import import_module
 
     from numba.core.registry import CPUDispatcher
@@ -237,8 +237,4 @@ def check_kernels() -> list[str]:
                        and v.py_func.__module__ == name), None)  # fmt: skip
         if kernel is not None and drop_stale_kernels(kernel):
             dropped.append(name)
-    _checked_all.append(True)
     return dropped
-
-
-_checked_all: list = []

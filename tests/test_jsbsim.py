@@ -231,7 +231,7 @@ def test_the_central_differences_are_exact_on_jsbsims_known_kinematics(compose):
         assert np.abs(forward).max() > 100 * np.abs(central).max(), j
     # and the dynamics: the central differences hardly depend on the step, from a tenth to three
     # times the default (ten times straddles breakpoints of the aircraft's tables: 6 % off)
-    from msev_cli.plant.jsbsim.fdm import ELEVATOR_STEP, LONGITUDINAL
+    from msev_cli.plant.jsbsim.linearize import ELEVATOR_STEP, LONGITUDINAL
     from msev_cli.plant.jsbsim.prior import time_constant_of
 
     steps = flight.jacobian_steps()
@@ -263,8 +263,8 @@ def test_the_linearisation_is_fglinearizations_but_for_its_speed_damping_on_the_
     # by entry but dVt'/dVt (the thrust and the autothrottle: -0.263 against -0.288 1/s, and
     # JSBSim's value scatters between neighbouring samples, docs/aircraft.md), and so the time
     # constant is within 15 % (8.00 s against 7.33 s) and the short period within 0.5 %.
-    from msev_cli.plant.jsbsim.fdm import FT
     from msev_cli.plant.jsbsim.prior import time_constant_of
+    from msev_cli.plant.jsbsim.units import FT
     from msev_cli.time_constants import dominant_time_constant_continuous, longitudinal_modes
 
     flight = _fresh_c172x(compose)

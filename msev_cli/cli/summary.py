@@ -16,23 +16,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import MsevError
+from ..report.log_values import WIDTH, case_units, shorten
 
 __all__ = ["JOB_LINES", "JobRow", "format_sweep", "run_summary", "sweep_summary"]
 
 #: A sweep of more jobs than this is summarised per case instead of per job.
 JOB_LINES = 20
-
-#: The columns the summary fits in.
-WIDTH = 100
-
-
-def _clip(text, width=WIDTH):
-    """``text`` within ``width`` columns, shortened at the last space with an ellipsis."""
-    text = str(text)
-    if len(text) <= width:
-        return text
-    cut = text.rfind(" ", 0, width - 1)
-    return text[: cut if cut > 0 else width - 1].rstrip() + " …"
 
 
 def _value(log, case, name):
@@ -42,8 +31,6 @@ def _value(log, case, name):
 
 def _unit(log):
     """The output's and the correction's units, as the log gives them (dimensionless: none)."""
-    from ..report.log_values import case_units
-
     units = case_units([log])
     return tuple("" if units.get(k, "1") == "1" else units[k] for k in ("output", "input"))
 
@@ -70,7 +57,7 @@ def run_summary(log):
                 f"{_num(_value(log, case, 'rms_correction')) + ' ' + in_unit:>11} "
                 f"{str(clips) + share:>16}")  # fmt: skip
         if status != "complete":
-            line = _clip(
+            line = shorten(
                 f"{line}  at step {attrs.get('failed_step', -1)}: {attrs.get('reason', '')}"
             )
         lines.append(line.rstrip())
@@ -132,7 +119,7 @@ def format_sweep(rows, unreadable=()):
             stats = (values.mean(), values.min(), values.max()) if values.size else (np.nan,) * 3
             lines.append(f"{case:<11} {len(ran):>5} {failed:>7} "
                          + " ".join(f"{_num(v):>10}" for v in stats))  # fmt: skip
-    lines += [_clip(f"unreadable: {text}") for text in unreadable]
+    lines += [shorten(f"unreadable: {text}") for text in unreadable]
     return "\n".join(lines)
 
 
@@ -158,5 +145,5 @@ def _job_table(rows, cases):
             )
             lines.append(f"{row.label:<{label}}{cells}".rstrip())
     failed = [row for row in rows if not row.complete]
-    lines += [_clip(f"{row.label}: failed: {row.error}") for row in failed]
+    lines += [shorten(f"{row.label}: failed: {row.error}") for row in failed]
     return lines

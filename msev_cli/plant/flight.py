@@ -71,13 +71,14 @@ def default_samples(trajectory):
     return trajectory.get("samples") if isinstance(trajectory, Mapping) else None
 
 
-def prepare_stages(config, nominal_of, prior_of):
-    """The pipeline of an aircraft kind: trajectory, nominal control of eq. (31), prior model.
+def prepare_stages(trajectory, nominal_of, prior_of):
+    """The pipeline of an aircraft kind: on the trajectory, the nominal control of eq. (31), then
+    the prior model.
 
     Parameters
     ----------
-    config : dict
-        A validated configuration.
+    trajectory : msev_cli.trajectory.Trajectory
+        The validated ``trajectory`` section's (``Trajectory.from_config``).
     nominal_of : callable
         ``nominal_of(trajectory) -> (NominalResult, cache_hit, key)``: the kind's nominal control
         on its model, and the key of everything it depends on.
@@ -97,13 +98,10 @@ def prepare_stages(config, nominal_of, prior_of):
     SimulationFailure
         The nominal control left the model's domain.
     """
-    from ..trajectory import Trajectory
-
-    traj = Trajectory.from_config(config["trajectory"])
-    nominal, hit, key = nominal_of(traj)
+    nominal, hit, key = nominal_of(trajectory)
     nominal.raise_if_failed()
-    theta, tau, points, prior_hit = prior_of(traj, nominal, key)
-    return {"trajectory": traj, "nominal": nominal, "nominal_hit": hit, "theta_prior": theta,
+    theta, tau, points, prior_hit = prior_of(trajectory, nominal, key)
+    return {"trajectory": trajectory, "nominal": nominal, "nominal_hit": hit, "theta_prior": theta,
             "time_constant": tau, "points": points, "prior_hit": prior_hit}  # fmt: skip
 
 

@@ -13,7 +13,7 @@ from pathlib import Path
 from ..errors import LogError, MsevError
 from ..log import RunLog, find_logs, read_log
 from ..metrics import BURN_IN
-from .log_values import case_units, mixed_plants
+from .log_values import case_units, mixed_plants, shorten
 
 # pandas, matplotlib and scipy are imported when a report is written, not on import, so that a bad
 # PATH is reported at once.
@@ -323,17 +323,9 @@ def report(path, out=None, formats=("png",), stream=None, titles=False) -> int:
         print(compact_legend(case_units(logs)), file=stream)
         print(f"full tables: {out_dir / TABLES_DIR}/cases.csv (.md, .tex)", file=stream)
     for line in skipped + sweep_notes:
-        print(_clip(line), file=stream)
+        print(shorten(line), file=stream)
     print(f"report: {index} ({len(figures)} figures, {len(tables.entries)} tables)", file=stream)
     return 0
-
-
-def _clip(text, width=100) -> str:
-    """``text`` within ``width`` characters, cut at a word with ``…`` (the page has it whole)."""
-    if len(text) <= width:
-        return text
-    cut = text.rfind(" ", 0, width - 1)
-    return text[: cut if cut > 0 else width - 1].rstrip(" ,") + " …"
 
 
 def _run_lines(runs, per_run) -> int:
@@ -372,7 +364,7 @@ def _print_over_runs(root, runs, cases, stream):
     problems = [run for run in runs if run.status != "complete"]
     for run in problems[:LISTED_PROBLEMS]:
         text = run.error if not run.readable else f"{run.label}: {run.error}"
-        print(_clip(f"! {text}"), file=stream)
+        print(shorten(f"! {text}"), file=stream)
     if len(problems) > LISTED_PROBLEMS:
         print(f"! … and {len(problems) - LISTED_PROBLEMS} more failed or unreadable runs "
               "(index.html, tables/jobs.csv)", file=stream)  # fmt: skip

@@ -32,6 +32,7 @@ __all__ = [
     "output_is_z",
     "plant_identity",
     "sample_time",
+    "shorten",
     "unit_label",
     "unit_text",
     "with_unit",
@@ -44,6 +45,20 @@ DIMENSIONLESS = "-"
 #: Spellings of "no unit" that logs and older code use: the log's ``1``, none, and the ways the
 #: report wrote it before (issue 23: "-", "[1]", nothing and "[-]" on one JSBSim report).
 _NO_UNIT = {None, "", "1", "-", "[-]", "[1]", "–", "dimensionless"}
+
+
+#: The columns the terminal summaries (``msev report``'s and ``msev run``'s) fit in.
+WIDTH = 100
+
+
+def shorten(text, width=WIDTH) -> str:
+    """``text`` within ``width`` characters, cut at its last space before that with ``…``, so
+    that no word or number is cut (the logs and the page have it whole)."""
+    text = str(text)
+    if len(text) <= width:
+        return text
+    cut = text.rfind(" ", 0, width - 1)
+    return text[: cut if cut > 0 else width - 1].rstrip(" ,") + " …"
 
 
 def unit_text(units) -> str:

@@ -13,6 +13,7 @@ Validation (:func:`validate`) loads neither numba nor SciPy; :func:`build` does 
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Mapping
 
 import numpy as np
@@ -87,8 +88,6 @@ def prediction_cost(config):
     """``(steps, step_seconds, prediction_seconds)`` of the nominal search's prediction for a
     validated ``config`` (:func:`msev_cli.nominal.settings.search_seconds`): ``nominal.n_sub``
     steps a sample, or ceil(T / ``plant.dt_sub``)."""
-    import math
-
     n_sub = config["nominal"].get("n_sub")
     steps = (
         int(n_sub) if n_sub else max(1, math.ceil(config["T"] / config["plant"]["dt_sub"] - 1e-9))
@@ -152,6 +151,7 @@ def prepare(config, progress=False):
 
 def _prepare(config, progress):
     from ... import prior
+    from ...trajectory import Trajectory
     from .nominal import cache_key, load_or_compute_nominal
 
     T, K, N = config["T"], config["samples"], config["horizon"]
@@ -175,7 +175,7 @@ def _prepare(config, progress):
         return theta, tau, None, hit
 
     return {
-        **prepare_stages(config, nominal_of, prior_of),
+        **prepare_stages(Trajectory.from_config(config["trajectory"]), nominal_of, prior_of),
         "model": model,
         "true": true,
         # the steps AircraftLoopPlant remembers: x(k), u(k), x(k + 1) per step, and which are known

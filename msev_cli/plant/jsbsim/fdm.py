@@ -49,14 +49,10 @@ import numpy as np
 from ... import state as st
 from ...errors import MsevError
 from .fork import fork_finish, fork_start, quiet
-from .linearize import ELEVATOR_STEP as ELEVATOR_STEP  # re-exported
-from .linearize import LINEARIZATION_METHOD as LINEARIZATION_METHOD
-from .linearize import LINEARIZE_TIMEOUT as LINEARIZE_TIMEOUT
-from .linearize import LONGITUDINAL as LONGITUDINAL
 from .linearize import Linearization
 from .units import FT, INCH, LB
 
-__all__ = ["FT", "Flight", "TrimError", "inner_loops_xml", "sanitized_copy"]
+__all__ = ["Flight", "TrimError", "inner_loops_xml", "sanitized_copy"]
 
 #: The name of msev's point mass in the mass balance (the truth's mismatch).
 POINT_MASS = "msev mismatch"

@@ -117,15 +117,16 @@ def from_config(section, *, T=0.5):
 def prepare(config, progress=False):
     """Trajectory, nominal control, prior model and linearisation of the model aircraft, and the
     model's trim (which the truth starts from). Returns a dict of them."""
+    from ...trajectory import Trajectory
     from .nominal import load_or_compute_nominal, model_flight
     from .prior import load_or_compute
 
     T, K, N = config["T"], config["samples"], config["horizon"]
     section, cache_dir = config["plant"], config.get("cache_dir")
-    model = []
+    traj = Trajectory.from_config(config["trajectory"])
+    model = model_flight(section, traj, T)  # its trim: the truth's start (and a check of it)
 
     def nominal_of(traj):
-        model.append(model_flight(section, traj, T))  # its trim: the truth's start (and a check)
         return load_or_compute_nominal(
             section, traj, T, K, N, config["nominal"], cache_dir, progress=progress
         )
@@ -134,8 +135,8 @@ def prepare(config, progress=False):
         return load_or_compute(section, traj, T, nominal, key, config["model"]["order"],
                                dict(config["prior"]), cache_dir)  # fmt: skip
 
-    ref = prepare_stages(config, nominal_of, prior_of)
-    return {**ref, "trim": model[0].trim_inputs, "mass": model[0].mass}
+    ref = prepare_stages(traj, nominal_of, prior_of)
+    return {**ref, "trim": model.trim_inputs, "mass": model.mass}
 
 
 def build(config, progress=False):
@@ -143,7 +144,7 @@ def build(config, progress=False):
     from importlib.metadata import version
 
     from ...disturbances import turbulence_factory
-    from .fdm import LINEARIZATION_METHOD
+    from .linearize import LINEARIZATION_METHOD
 
     ref = prepare(config, progress)
     turbulence = turbulence_factory(config["disturbance"], config["T"])

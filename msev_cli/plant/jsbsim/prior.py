@@ -15,7 +15,7 @@ model and the linearised time constants of Fig. 14, cached next to the nominal c
   (:func:`msev_cli.time_constants.dominant_time_constant_continuous`) is held until the
   next point. Up to two linearisations run at a time (the machine's cores), beside the flight.
   JSBSim's own ``FGLinearization`` is not used: at some states it never returns
-  (:data:`~.fdm.LINEARIZE_TIMEOUT`).
+  (:data:`~.linearize.LINEARIZE_TIMEOUT`).
 """
 
 from __future__ import annotations
