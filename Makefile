@@ -56,22 +56,27 @@ paper:  ## the runs of the paper's figures 3-17 (conf/experiment/paper.yaml) int
 	done; \
 	exit $$rc
 
-check-claims:  ## the paper's claims over 10 seeds, with the thresholds of docs/model.md
-	$(BIN)/python -m msev_cli.claims --seeds 10
+check-claims:  ## the paper's claims over 10 seeds, with the thresholds of docs/model.md; PLANT=jsbsim AIRCRAFT=c172x,f16: the claim 'adaptive beats fixed after the plant changes' on those JSBSim aircraft
+	$(BIN)/python -m msev_cli.claims --seeds 10 $(if $(filter jsbsim,$(PLANT)),--aircraft $(or $(AIRCRAFT),c172x))
 
 .PHONY: docs-numbers
 docs-numbers:  ## the tables of results in README.md and docs/ from fresh runs, rewritten between their <!-- numbers:NAME --> markers (bench/docs_numbers.py; 12 min on the 2 loaded cores); CHECK=1: write nothing, exit 1 if one is stale
 	$(BIN)/python bench/docs_numbers.py --jobs $(JOBS) $(if $(CHECK),--check)
 
-COMPARE_DISTURBANCES ?= none dryden
-COMPARE_INTEGRAL ?= none constant
+JSBSIM = $(filter jsbsim,$(PLANT))
+# on a JSBSim aircraft (9 cases x 20 seeds, 9 min a setting on 2 cores) calm air without integral action unless given
+COMPARE_DISTURBANCES ?= $(if $(JSBSIM),none,none dryden)
+COMPARE_INTEGRAL ?= $(if $(JSBSIM),none,none constant)
 SCENARIO ?= calm
+COMPARE_AIRCRAFT = $(or $(AIRCRAFT),c172x)
+COMPARE_ARGS = $(if $(JSBSIM),plant=jsbsim plant.aircraft=$(COMPARE_AIRCRAFT) controller=jsbsim_$(COMPARE_AIRCRAFT))
+COMPARE_ROOT = runs/compare$(if $(JSBSIM),/jsbsim-$(COMPARE_AIRCRAFT))
 
-compare:  ## every controller, tuned, on the held-out seeds 100-119 (conf/experiment/compare.yaml) in calm air and Dryden turbulence (COMPARE_DISTURBANCES), without and with integral action (COMPARE_INTEGRAL, model.integral), into runs/compare/<disturbance>[-integral][-<scenario>]/ (complete jobs kept), and a report of each; SCENARIO=elevator_loss: after that plant change (conf/scenario/)
+compare:  ## every controller, tuned, on the held-out seeds 100-119 (conf/experiment/compare.yaml) in calm air and Dryden turbulence (COMPARE_DISTURBANCES), without and with integral action (COMPARE_INTEGRAL, model.integral), into runs/compare/<disturbance>[-integral][-<scenario>]/ (complete jobs kept), and a report of each; SCENARIO=elevator_loss: after that plant change (conf/scenario/); PLANT=jsbsim AIRCRAFT=f16: on that JSBSim aircraft with its preset controller=jsbsim_f16, into runs/compare/jsbsim-f16/ (calm air only unless COMPARE_DISTURBANCES)
 	@rc=0; for d in $(COMPARE_DISTURBANCES); do for i in $(COMPARE_INTEGRAL); do \
-	  dir=runs/compare/$$d$$([ "$$i" = none ] || echo "-integral")$$([ "$(SCENARIO)" = calm ] || echo "-$(SCENARIO)"); \
-	  echo "== make compare: disturbance=$$d model.integral=$$i scenario=$(SCENARIO) into $$dir"; \
-	  $(BIN)/msev run -m +experiment=compare disturbance=$$d model.integral=$$i scenario=$(SCENARIO) hydra.sweep.dir=$$dir \
+	  dir=$(COMPARE_ROOT)/$$d$$([ "$$i" = none ] || echo "-integral")$$([ "$(SCENARIO)" = calm ] || echo "-$(SCENARIO)"); \
+	  echo "== make compare: $(COMPARE_ARGS) disturbance=$$d model.integral=$$i scenario=$(SCENARIO) into $$dir"; \
+	  $(BIN)/msev run -m +experiment=compare $(COMPARE_ARGS) disturbance=$$d model.integral=$$i scenario=$(SCENARIO) hydra.sweep.dir=$$dir \
 	    hydra/launcher=joblib resume=true || rc=1; \
 	  MPLBACKEND=Agg $(BIN)/msev report $$dir || exit 1; \
 	done; done; exit $$rc

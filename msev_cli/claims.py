@@ -45,7 +45,10 @@ the non-minimum-phase test plant ``plant=armax_nmp``, and checks:
    comparison (``pid``): the evaluation cost J over the samples from the first event on is lower
    for the adaptive case in at least :data:`MOST` of the seeds, lower on average by at least
    :data:`MARGIN`, and the paired differences' bootstrap 95 % CI lies above 0 (a failed seed is
-   a loss). Written down before the measurement.
+   a loss). Written down before the measurement. **On JSBSim** (``--aircraft c172x,f16``;
+   :func:`aircraft_results`): the same claim with the same thresholds, on each named JSBSim
+   aircraft (``plant=jsbsim``) flying its matched-effort preset (``controller=jsbsim_<aircraft>``,
+   tuned as docs/tuning.md says), written down before those presets were tuned.
 
 Everything goes through :func:`msev_cli.simulate.run` with plain configurations; nothing here
 touches Hydra beyond composing the configuration.
@@ -75,7 +78,7 @@ SCENARIOS = ("payload_drop", "elevator_loss", "cg_shift")
 NMP = ["plant=armax_nmp", "controller.du_max=null", "controller.W=[1,0.1]", "controller.S=0",
        "controller.U=0.1", "controller.case_overrides={}"]  # fmt: skip
 
-__all__ = ["check", "law_costs", "measure"]
+__all__ = ["aircraft_results", "check", "law_costs", "measure"]
 
 
 def measure(seeds, overrides=(), progress=False):
@@ -279,6 +282,23 @@ def results(seeds=HELD_OUT, progress=False):
             *_changed(scenarios)]  # fmt: skip
 
 
+def aircraft_overrides(aircraft):
+    """The overrides of a JSBSim ``aircraft`` flying its matched-effort preset."""
+    return ["plant=jsbsim", f"plant.aircraft={aircraft}", f"controller=jsbsim_{aircraft}"]
+
+
+def aircraft_results(aircraft, seeds=HELD_OUT, progress=False):
+    """Claim 8, "adaptive beats fixed after the plant changes", on each JSBSim aircraft of
+    ``aircraft``: a list of ``(name, holds, text)``, the names ending with the aircraft."""
+    out = []
+    for name in aircraft:
+        scenarios = {s: measure(seeds, [*aircraft_overrides(name), f"scenario={s}",
+                                        "cases=[adaptive,fixed,pid]"], progress)
+                     for s in SCENARIOS}  # fmt: skip
+        out += [(f"{claim} on {name}", ok, text) for claim, ok, text in _changed(scenarios)]
+    return out
+
+
 def same_weights(overrides=()):
     """The override that gives the ``lqg`` case the adaptive case's weights W, S, U (its
     ``controller.case_overrides.lqg`` entry replaced), for the default experiment with
@@ -292,9 +312,10 @@ def same_weights(overrides=()):
     return f"controller.case_overrides.lqg={{W:[{W}],S:[{S}],U:{float(ctrl['U'])!r}}}"
 
 
-def check(seeds=HELD_OUT, progress=False, stream=sys.stdout):
-    """Measure the claims, print one line each; return True when all hold."""
-    found = results(seeds, progress)
+def check(seeds=HELD_OUT, progress=False, stream=sys.stdout, aircraft=()):
+    """Measure the claims, print one line each; return True when all hold. With JSBSim
+    ``aircraft``, only claim 8 on each of them (:func:`aircraft_results`)."""
+    found = aircraft_results(aircraft, seeds, progress) if aircraft else results(seeds, progress)
     for name, ok, text in found:
         print(f"{'PASS' if ok else 'FAIL'}  {name}: {text}", file=stream)
     return all(ok for _, ok, _ in found)
@@ -306,9 +327,23 @@ def main(argv=None):
         description="Measure the paper's claims over held-out seeds (100, 101, ...).",
     )
     parser.add_argument("--seeds", type=int, default=10, help="number of seeds (default 10)")
+    parser.add_argument(
+        "--aircraft", default="", metavar="NAME[,NAME...]",
+        help="JSBSim aircraft (c172x,f16): only the claim 'adaptive beats fixed after the plant "
+        "changes', on each, with its preset controller=jsbsim_NAME (about 10 min an aircraft)",
+    )  # fmt: skip
     opts = parser.parse_args(argv)
+    if opts.seeds < 2:
+        parser.error(f"--seeds {opts.seeds}: must be at least 2 (paired statistics)")
     seeds = range(HELD_OUT.start, HELD_OUT.start + opts.seeds)
-    return 0 if check(seeds, progress=sys.stderr.isatty()) else 1
+    aircraft = tuple(a for a in opts.aircraft.split(",") if a)
+    from .cli.compose import group_options
+
+    for name in aircraft:
+        if f"jsbsim_{name}" not in group_options("controller"):
+            parser.error(f"--aircraft {name}: no matched-effort preset conf/controller/"
+                         f"jsbsim_{name}.yaml (msev tune ... --preset jsbsim_{name}, docs/tuning.md)")  # fmt: skip
+    return 0 if check(seeds, progress=sys.stderr.isatty(), aircraft=aircraft) else 1
 
 
 if __name__ == "__main__":  # pragma: no cover

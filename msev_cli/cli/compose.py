@@ -29,6 +29,7 @@ __all__ = [
     "ArgumentParser",
     "checked_config",
     "compose_config",
+    "group_options",
     "expand_overrides",
     "key_owners",
     "override_axes",
@@ -55,7 +56,8 @@ class ArgumentParser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog.removeprefix('msev ')}: {message} ({self.prog} --help)")
 
 
-def _group_options(group):
+def group_options(group):
+    """The options of a config ``group`` (``controller``): its ``conf/<group>/*.yaml`` names."""
     root = files(CONFIG_MODULE) / group
     return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".yaml"))
 
@@ -89,7 +91,7 @@ def _option_keys():
 
     out = {}
     for group in _groups():
-        for option in _group_options(group):
+        for option in group_options(group):
             text = (files(CONFIG_MODULE) / group / f"{option}.yaml").read_text(encoding="utf-8")
             package = group.replace("/", ".")
             for line in text.splitlines():
@@ -284,7 +286,7 @@ def _composition_error(exc, overrides):
         for item in overrides:
             group, _, value = item.lstrip("+~").partition("=")
             if "." not in group and (files(CONFIG_MODULE) / group).is_dir():
-                options = _group_options(group)
+                options = group_options(group)
                 if value not in options:
                     return _no_such_option(group, value, options)
     text = first_line(exc)
