@@ -29,6 +29,14 @@ The blocks:
 - ``claims`` (docs/model.md): the paper's claims on the held-out seeds 100–109;
 - ``compare`` (docs/model.md): every controller, tuned, on the held-out seeds of
   ``conf/experiment/compare.yaml`` (100–119);
+- ``scenarios`` (docs/model.md): every controller, tuned, on the held-out seeds after each shipped
+  plant change (``make compare SCENARIO=<scenario>``): J, the recovery time and the peak error;
+- ``compare-c172x``, ``compare-f16`` (docs/tuning.md): the same on those JSBSim aircraft,
+  each with its matched-effort preset ``controller=jsbsim_<aircraft>`` (``make compare
+  PLANT=jsbsim AIRCRAFT=<aircraft>``; 9 min an aircraft on 2 cores);
+- ``claims-jsbsim`` (docs/model.md): the claim "adaptive beats fixed after the plant changes"
+  on the c172x and the f16, seeds 100–109 (``make check-claims PLANT=jsbsim
+  AIRCRAFT=c172x,f16``; 20 min);
 - ``tuning`` (docs/tuning.md): every controller untuned (``controller=aerosonde_grid``) and tuned
   (the default preset) on the training seeds 0–4;
 - ``nominal-horizons`` (docs/nominal.md): the nominal control of eq. (31) for N = 1, 2, 4, 20.
@@ -45,6 +53,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import re
 import shutil
 import sys
@@ -68,6 +77,8 @@ CASE_TEXT = {
     "fixed": "MSEV on the prior model, frozen",
     "open_loop": "nominal control only",
 }
+#: The JSBSim aircraft of the comparison and of the scenario claim on JSBSim (docs/tuning.md).
+JSBSIM_AIRCRAFT = ("c172x", "f16")
 #: The cases that ``msev tune`` tuned (docs/tuning.md), in the order of its table.
 TUNED = ("adaptive", "fixed", "lqg", "lqg_fixed", "gmv", "gmv_fixed", "mv", "pid")
 #: Each claim of :func:`msev_cli.claims.results` by its name there: its wording in the docs and
@@ -105,11 +116,13 @@ CLAIMS = {
 }  # fmt: skip
 for _scenario in ("payload_drop", "elevator_loss", "cg_shift"):  # msev_cli.claims.SCENARIOS
     for _other in ("fixed", "pid"):
-        CLAIMS[f"adaptive < {_other} after {_scenario}"] = (
-            f"adaptive below `{_other}` after the plant changes: `scenario={_scenario}`",
-            "J from the event on lower in ≥ 80 % of seeds, ≥ 10 % lower on average, the paired "
-            "ΔJ's bootstrap 95 % CI above 0; a failure is a loss",
-        )
+        for _on in ("", *JSBSIM_AIRCRAFT):
+            CLAIMS[f"adaptive < {_other} after {_scenario}{f' on {_on}' if _on else ''}"] = (
+                f"adaptive below `{_other}` after the plant changes: `scenario={_scenario}`"
+                f"{f' on the {_on}' if _on else ''}",
+                "J from the event on lower in ≥ 80 % of seeds, ≥ 10 % lower on average, the "
+                "paired ΔJ's bootstrap 95 % CI above 0; a failure is a loss",
+            )
 
 
 @dataclass(frozen=True)
@@ -135,7 +148,7 @@ def compare_experiment():
 
 
 def _blocks():
-    from msev_cli.claims import HELD_OUT
+    from msev_cli.claims import HELD_OUT, SCENARIOS, aircraft_overrides
 
     cases, seeds = compare_experiment()
     every = f"cases=[{','.join(TUNED)}]"
@@ -147,6 +160,12 @@ def _blocks():
         Block("claims", "docs/model.md", (((), HELD_OUT),),
               volatile=r"(?<=LQG/MSEV compiled law step )[^|]*"),
         Block("compare", "docs/model.md", (((f"cases=[{','.join(cases)}]",), seeds),)),
+        Block("scenarios", "docs/model.md",
+              tuple(((f"scenario={sc}", f"cases=[{','.join(cases)}]"), seeds) for sc in SCENARIOS)),
+        *(Block(f"compare-{a}", "docs/tuning.md",
+                (((*aircraft_overrides(a), f"cases=[{','.join(cases)}]"), seeds),))
+          for a in JSBSIM_AIRCRAFT),
+        Block("claims-jsbsim", "docs/model.md", ((JSBSIM_AIRCRAFT, HELD_OUT),)),
         Block("tuning", "docs/tuning.md",
               ((("controller=aerosonde_grid", "controller.du_max=0.025", every), TRAINING),
                ((every,), TRAINING))),
@@ -182,13 +201,14 @@ def measure(block, work_dir, jobs=-1, reuse=False):
     are kept in ``work_dir``; ``reuse`` takes them from there where they are (a claims.json, the
     seeds' logs)."""
     work_dir = Path(work_dir)
-    if block.name == "claims":
-        from msev_cli.claims import results
+    if block.name in ("claims", "claims-jsbsim"):
+        from msev_cli.claims import aircraft_results, results
 
-        stored = work_dir / "claims.json"
+        stored = work_dir / f"{block.name}.json"
         if reuse and stored.is_file():
             return [tuple(item) for item in json.loads(stored.read_text())]
-        found = results(block.runs[0][1])
+        what, seeds = block.runs[0]
+        found = aircraft_results(what, seeds) if block.name == "claims-jsbsim" else results(seeds)
         work_dir.mkdir(parents=True, exist_ok=True)
         stored.write_text(json.dumps([[n, bool(h), t] for n, h, t in found]))
         return found
@@ -327,8 +347,13 @@ def render_claims(found) -> str:
         rows.append((claim, threshold, _claim_text(text), "yes" if holds else "**no**"))
     seeds = seed_range(HELD_OUT)
     head = ("claim", "threshold", f"measured (seeds {seeds})", "holds")
-    note = (f"`make check-claims` (`python -m msev_cli.claims`) on the seeds {seeds}; "
-            "`make docs-numbers` writes this table from its results.")  # fmt: skip
+    aircraft = sorted({name.rsplit(" on ", 1)[1] for name, _, _ in found if " on " in name})
+    command = (f"`make check-claims PLANT=jsbsim AIRCRAFT={','.join(aircraft)}` (`python -m "
+               f"msev_cli.claims --aircraft {','.join(aircraft)}`)" if aircraft else
+               "`make check-claims` (`python -m msev_cli.claims`)")  # fmt: skip
+    note = (
+        f"{command} on the seeds {seeds}; `make docs-numbers` writes this table from its results."
+    )
     return _block(markdown_table(head, rows), note)
 
 
@@ -336,7 +361,9 @@ def _pm(mean, ci, digits=2) -> str:
     return f"{mean:.{digits}f} ± {ci:.{digits}f}"
 
 
-def render_compare(tables) -> str:
+def render_compare(tables, aircraft=None) -> str:
+    """The comparison table on the Aerosonde, or on the JSBSim ``aircraft`` (its correction in
+    units of the normalised elevator command)."""
     from msev_cli.report.sweep_aggregation import (
         _pm as mean_ci_text,
     )  # the report's, no noise digits
@@ -352,12 +379,49 @@ def render_compare(tables) -> str:
         rows.append((f"`{case}`", mean_ci_text(cost, cost_ci), rms, significant(du, 2) if du else "0",
                      f"{clip:.0f} %", str(int(table.loc[case, "failed"]))))  # fmt: skip
     seeds = seed_range(table.attrs["seeds"])
-    head = ("case", "J [m²], mean ± 95 % CI", "RMS tracking error [m]", "RMS Δu [mrad]",
+    du_unit = "mrad" if aircraft is None else "10⁻³"
+    head = ("case", "J [m²], mean ± 95 % CI", "RMS tracking error [m]", f"RMS Δu [{du_unit}]",
             "steps with Δu limited", "failed")  # fmt: skip
-    note = (f"Every controller with its tuned weights on the held-out seeds {seeds} in calm air "
-            "(`make compare` runs the same jobs and writes this table, with more columns, as "
-            "`runs/compare/none/report/tables/comparison.md`); `make docs-numbers` writes it "
-            "from fresh runs, sorted by J.")  # fmt: skip
+    where, make, folder = ("", "`make compare`", "runs/compare/none") if aircraft is None else (
+        f" of the {aircraft}, its preset `controller=jsbsim_{aircraft}`,",
+        f"`make compare PLANT=jsbsim AIRCRAFT={aircraft}`", f"runs/compare/jsbsim-{aircraft}/none")  # fmt: skip
+    note = (f"Every controller with its tuned weights{where} on the held-out seeds {seeds} in "
+            f"calm air ({make} runs the same jobs and writes this table, with more columns, as "
+            f"`{folder}/report/tables/comparison.md`); `make docs-numbers` writes it from fresh "
+            "runs, sorted by J.")  # fmt: skip
+    return _block(markdown_table(head, rows), note)
+
+
+def render_scenarios(tables) -> str:
+    """Per shipped scenario, every case sorted by J: J, RMS e, recovery time and peak error (the
+    comparison table's means; the recovery time is inf where a seed never recovered)."""
+    from msev_cli.claims import SCENARIOS
+    from msev_cli.report.sweep_aggregation import _pm as mean_ci_text
+
+    def number(value, text):
+        return "—" if math.isnan(value) else "∞" if math.isinf(value) else text(value)
+
+    rows = []
+    for scenario, table in zip(SCENARIOS, tables, strict=True):
+        for case in table.sort_values("evaluation_cost.mean", kind="stable").index:
+            cost, cost_ci = (
+                float(table.loc[case, f"evaluation_cost.{k}"]) for k in ("mean", "ci95")
+            )
+            rec, peak = (float(table.loc[case, f"{k}.mean"])
+                         for k in ("recovery_time", "peak_error_after_event"))  # fmt: skip
+            rows.append((f"`{scenario}`", f"`{case}`",
+                         number(cost, lambda v, ci=cost_ci: mean_ci_text(v, ci)),
+                         number(_rms(table, case), metres), number(rec, lambda v: f"{v:.0f}"),
+                         number(peak, metres), str(int(table.loc[case, "failed"]))))  # fmt: skip
+    seeds = seed_range(tables[0].attrs["seeds"])
+    head = ("scenario", "case", "J [m²], mean ± 95 % CI", "RMS e [m]", "recovery time [s]",
+            "peak \\|e\\| after the event [m]", "failed")  # fmt: skip
+    note = (f"Every controller with its tuned weights on the held-out seeds {seeds}, in calm air, "
+            "the plant changed at t = 300 s (`make compare SCENARIO=<scenario>` runs the same "
+            "jobs); the means over the seeds that completed of J and RMS e over the whole run, "
+            "of the recovery time (∞: at least one seed did not recover within the run) and of "
+            "the peak error; —: no seed completed. `make docs-numbers` writes this table from "
+            "fresh runs, each scenario's rows sorted by J.")  # fmt: skip
     return _block(markdown_table(head, rows), note)
 
 
@@ -412,6 +476,9 @@ RENDER = {
     "grid-weights": render_grid_weights,
     "claims": render_claims,
     "compare": render_compare,
+    **{f"compare-{a}": (lambda tables, a=a: render_compare(tables, a)) for a in JSBSIM_AIRCRAFT},
+    "claims-jsbsim": render_claims,
+    "scenarios": render_scenarios,
     "tuning": render_tuning,
     "nominal-horizons": render_nominal_horizons,
 }
