@@ -15,9 +15,9 @@ The study is stored (SQLite, another Optuna RDB, or a journal file:
 :func:`~msev_cli.tune_storage.storage_spec`), so a stopped tuning resumes where it stopped, and
 processes that share the storage, on one machine or several, share the study and its budget.
 :func:`pool` joins the studies of one case over its sampler seeds into its front and chooses its
-point, the front's point of least J; :func:`preset_text` turns the chosen points of several cases
-into a ``controller`` preset that ``msev run controller=<name>`` takes, with every case's front
-stored in it (``controller.front``).
+point, the front's point of least J; :func:`~msev_cli.tune_preset.preset_text` turns the chosen
+points of several cases into a ``controller`` preset that ``msev run controller=<name>`` takes, with
+every case's front stored in it (``controller.front``).
 
 A study is named after the whole experiment (:func:`study_name`): the case, the plant and its
 preset, and a hash of everything its objectives depend on (:func:`experiment`: the validated
@@ -60,6 +60,7 @@ from . import tune_front
 from .cache import content_key
 from .controllers import case as resolve_case
 from .errors import MsevError
+from .tune_preset import PRESET_MARKER, TUNED_KEYS, preset_text, written_by_tune
 from .tune_storage import fail_stale, is_journal, open_storage, process, quiet, storage_spec
 
 __all__ = [
@@ -95,18 +96,9 @@ OBJECTIVE = (
 #: The directions of the objectives of a study: RMS e and RMS Δu, both minimised.
 DIRECTIONS = ("minimize", "minimize")
 
-#: The first line of every preset that :func:`preset_text` writes, and of no shipped one: how
-#: ``msev tune --preset`` tells a preset it wrote (overwritten with ``--force``) from a shipped one
-#: (never overwritten).
-PRESET_MARKER = "# Tuned by: msev tune"
-
 #: Keys of the configuration that a trial replaces or that change no result: not part of a study's
 #: identity. (``cases``: a trial runs its case alone; ``seed``: the training seeds are.)
 _NOT_THE_EXPERIMENT = ("seed", "cases", "progress", "cache_dir")
-
-#: Keys of the ``controller`` section that change no result and are not part of a study's
-#: identity: the stored fronts (``case_overrides`` is the trial's, see :func:`experiment`).
-_NOT_THE_CONTROLLER = ("case_overrides", "front")
 
 
 def _space(case_name):
@@ -155,7 +147,7 @@ def experiment(case_name, config, seeds, sampler_seed=0):
     tuned = overrides_of(case_name, {name: low for name, (_, low, _) in space.items()})
     cfg = {k: v for k, v in config.items() if k not in _NOT_THE_EXPERIMENT}
     cfg["controller"] = {k: v for k, v in config["controller"].items()
-                         if k not in _NOT_THE_CONTROLLER and k not in tuned}  # fmt: skip
+                         if k not in TUNED_KEYS and k not in tuned}  # fmt: skip
     return {"case": case_name, "objective": OBJECTIVE, "seeds": [int(s) for s in seeds],
             "space": {k: list(v) for k, v in space.items()}, "config": cfg,
             "sampler_seed": int(sampler_seed)}  # fmt: skip
@@ -517,54 +509,3 @@ def pool(results):
         "per_sampler_seed": {r["sampler_seed"]: r["chosen"] for r in results}, "spread": spread,
         "studies": [r["study"] for r in results],
     }  # fmt: skip
-
-
-def written_by_tune(path):
-    """Whether the file ``path`` is a preset that :func:`preset_text` wrote (its first line is
-    :data:`PRESET_MARKER`); no shipped preset is."""
-    try:
-        with open(path, encoding="utf-8") as f:
-            return f.readline().startswith(PRESET_MARKER)
-    except (OSError, UnicodeDecodeError):
-        return False
-
-
-#: The comment above ``front:`` in a preset that :func:`preset_text` writes.
-FRONT_COMMENT = (
-    "# front: per tuned case, its Pareto set (the feasible non-dominated trials, pooled over the\n"
-    "# sampler seeds), one row per point: [rms_e, rms_du, J, sampler_seed, trial] = the means over\n"
-    "# the training seeds of the RMS tracking error and of the RMS correction, the mean evaluation\n"
-    "# cost J, and the study's sampler seed and trial number; 4 significant digits. The case's\n"
-    "# weights above are its row of least J (an empty list: no feasible trial, untuned weights\n"
-    "# kept). Not read by any run (docs/tuning.md)."
-)
-
-
-def preset_text(base, choices, header):
-    """A ``controller`` preset: the ``base`` preset's keys, with the tuned cases'
-    ``case_overrides`` and their fronts (``front``), as YAML text with :data:`PRESET_MARKER` and
-    ``header`` as its comment.
-
-    ``choices`` are :func:`pool`'s dicts; a case without a chosen point (no feasible trial)
-    keeps the ``base``'s settings and gets an empty front.
-    """
-    import yaml
-
-    if not header.startswith(PRESET_MARKER[2:]):
-        header = f"{PRESET_MARKER[2:]}\n{header}"
-
-    preset = {k: v for k, v in base.items() if k not in _NOT_THE_CONTROLLER}
-    overrides = {**base.get("case_overrides", {})}
-    fronts = {**(base.get("front") or {})}
-    for choice in choices:
-        if choice["overrides"] is not None:
-            overrides[choice["case"]] = choice["overrides"]
-        fronts[choice["case"]] = [
-            tune_front.front_row(p["rms_e"], p["rms_du"], p["J"], p["sampler_seed"], p["trial"])
-            for p in choice["front"]
-        ]
-    preset["case_overrides"] = overrides
-    lines = "".join(f"# {line}\n".replace("# \n", "#\n") for line in header.splitlines())
-    text = yaml.safe_dump(preset, sort_keys=False, default_flow_style=None)
-    front = yaml.safe_dump({"front": fronts}, sort_keys=False, default_flow_style=None)
-    return lines + text + FRONT_COMMENT + "\n" + front

@@ -94,12 +94,12 @@ def _preset_path(opts):
     """Where ``--preset NAME`` writes, checked before any tuning: a MsevError when NAME is not a
     plain file name, when the file exists and ``--force`` is not given, or when it is a shipped
     preset. Shipped: a file of the package's own ``controller`` folder that msev tune did not write
-    (:func:`msev_cli.tune.written_by_tune`: no list to keep; one written by hand there counts as
-    shipped too); in a ``--preset-dir``, no file is shipped."""
+    (:func:`msev_cli.tune_preset.written_by_tune`: no list to keep; one written by hand there
+    counts as shipped too); in a ``--preset-dir``, no file is shipped."""
     import os
     import re
 
-    from ..tune import written_by_tune
+    from ..tune_preset import written_by_tune
 
     name = opts.preset
     if not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_-]*", name):
@@ -153,7 +153,7 @@ def cmd_tune(args):
         print(result_line(choice, results, opts.storage))
     if preset_path is not None:
         from ..cache import atomic_write_text
-        from ..tune import preset_text
+        from ..tune_preset import preset_text
 
         base = {k: v for k, v in compose_config(overrides)["controller"].items()}
         studies = ", ".join(r for c in choices for r in c["studies"])
