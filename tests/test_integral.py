@@ -175,7 +175,9 @@ def test_the_estimators_tuning_entry_gives_a_valid_case_override(compose):
     assert override == {"estimator": {"forgetting": 0.98}}
     cfg = compose("plant=armax", "+controller.case_overrides.adaptive.estimator.forgetting=0.98")
     assert cfg["controller"]["case_overrides"]["adaptive"]["estimator"]["forgetting"] == 0.98
-    assert ESTIMATOR_TUNING.defaults(cfg["controller"]) == {"forgetting_gap": 0.0}
+    assert ESTIMATOR_TUNING.defaults(cfg["controller"]) == {  # every option off
+        "forgetting_gap": 0.0, "max_trace": float("inf"), "reset_trace": 0.0
+    }  # fmt: skip
     assert ESTIMATOR_TUNING.defaults({"estimator": {"forgetting": 0.99}})["forgetting_gap"] == (
         pytest.approx(0.01)
     )

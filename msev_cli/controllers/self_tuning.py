@@ -30,19 +30,30 @@ import math
 import numpy as np
 
 from ..errors import ConfigError
-from ..validators import as_bool, as_choice, as_float, as_float_list, as_mapping, is_number
+from ..validators import (
+    as_bool,
+    as_choice,
+    as_float,
+    as_float_list,
+    as_mapping,
+    did_you_mean,
+    is_number,
+)
 from .base import Controller, Dataset, Tuning
 
 __all__ = [
     "COST_TUNING",
     "DATASETS",
     "ESTIMATOR_OVERRIDES",
+    "ESTIMATOR_SEARCH",
     "ESTIMATOR_TUNING",
     "INTEGRAL",
     "STATE_ESTIMATES",
     "SelfTuningController",
     "estimator_options",
+    "estimator_space",
     "joint_weight",
+    "tunes_estimator",
     "validate_cost",
     "validate_estimation",
 ]
@@ -87,27 +98,79 @@ def estimator_options(model, controller=None):
     return options
 
 
+#: The estimator's tracking options that ``msev tune --estimator`` can search for a case that
+#: identifies its model online (:func:`tunes_estimator`): option -> ``(search parameter, (scale,
+#: low, high))``, in the order searched. The trace ranges are in the units of the covariance T
+#: of eq. (12), which differ by plant, so they are wide: on the Aerosonde (p0 = 0.1, n = 4)
+#: tr T falls from 1.2 to 0.4 with λ = 1 and, with λ = 0.98, winds up to 2.5e6 (median 4e4 over
+#: the run: the input excites the b̂ directions little); on ``plant=armax`` (p0 = 1000, n = 4) it
+#: falls from 1.2e4 to 0.2 with λ = 1 and to about 4 with λ = 0.98 (docs/tuning.md).
+#:
+#: - ``forgetting``: 1 − λ log-uniform in [1e-4, 5e-2], memories of 10⁴ to 20 samples;
+#: - ``max_trace``: the bound on tr T, log-uniform in [1e-2, 1e6];
+#: - ``reset_trace``: the trace below which T is reset to p0·I, log-uniform in [1e-4, 1e2].
+#:
+#: The untuned values of the options off (λ = 1, no bound, no reset) are outside the ranges and
+#: clipped into them (1e-4, 1e6 and 1e-4): off in effect on both plants.
+ESTIMATOR_SEARCH = {
+    "forgetting": ("forgetting_gap", ("log", 1e-4, 5e-2)),
+    "max_trace": ("max_trace", ("log", 1e-2, 1e6)),
+    "reset_trace": ("reset_trace", ("log", 1e-4, 1e2)),
+}
+
+
 def _estimator_tuning_overrides(params):
     gap = params.get("forgetting_gap")
-    return {} if gap is None else {"estimator": {"forgetting": 1.0 - float(gap)}}
+    est = {} if gap is None else {"forgetting": 1.0 - float(gap)}
+    est.update({key: float(params[key]) for key in ("max_trace", "reset_trace") if key in params})
+    return {"estimator": est} if est else {}
 
 
 def _estimator_tuning_defaults(settings):
-    forgetting = (settings.get("estimator") or {}).get("forgetting")
-    return {"forgetting_gap": 0.0 if forgetting is None else 1.0 - float(forgetting)}
+    est = settings.get("estimator") or {}
+
+    def value(key, off):
+        return off if est.get(key) is None else float(est[key])
+
+    return {
+        "forgetting_gap": 1.0 - value("forgetting", 1.0),
+        "max_trace": value("max_trace", math.inf),
+        "reset_trace": value("reset_trace", 0.0),
+    }
 
 
-#: The estimator's part of an adaptive case's tuning space (not yet searched: ``msev tune``
-#: takes a law's :class:`~msev_cli.controllers.base.Tuning`): 1 − λ log-uniform in
-#: [1e-4, 5e-2] (memories of 10⁴ to 20 samples), set per case as
-#: ``controller.case_overrides.<case>.estimator.forgetting``; only for the cases that adapt
-#: (``Case.adapts``). A case at the model's λ = 1 starts at 1 − λ = 0, which the study clips
-#: into the range.
+#: The estimator's part of the tuning space of a case that identifies its model online, searched
+#: on request (``msev tune --estimator``; :data:`ESTIMATOR_SEARCH`): its search values map to the
+#: case's ``controller.case_overrides.<case>.estimator`` (those not searched left out: the
+#: model's). Its ``defaults`` read ``settings["estimator"]`` as the case runs it, null for off.
 ESTIMATOR_TUNING = Tuning(
-    space={"forgetting_gap": ("log", 1e-4, 5e-2)},
+    space=dict(ESTIMATOR_SEARCH.values()),
     overrides=_estimator_tuning_overrides,
     defaults=_estimator_tuning_defaults,
 )
+
+
+def tunes_estimator(law, case):
+    """Whether ``msev tune --estimator`` can search the estimator of ``case`` (a
+    :class:`~msev_cli.controllers.base.Case` of ``law``): the case identifies its model online
+    (``Case.adapts``), is tunable, and its law takes ``controller.estimator``."""
+    return case.adapts and case.tunable and "estimator" in law.keys
+
+
+def estimator_space(options):
+    """The part of the search space that ``msev tune --estimator`` adds for the estimator
+    ``options`` (names of :data:`ESTIMATOR_SEARCH`, any order): search parameter -> ``(scale,
+    low, high)``, in the order of :data:`ESTIMATOR_SEARCH`; ConfigError (key ``estimator``)
+    for an unknown option or none."""
+    known = ", ".join(ESTIMATOR_SEARCH)
+    if not options:
+        raise ConfigError("estimator", "", f"name one or more of the options {known}")
+    for name in options:
+        if name not in ESTIMATOR_SEARCH:
+            hint = did_you_mean(name, ESTIMATOR_SEARCH)
+            raise ConfigError("estimator", name, f"is not an estimator option that msev tune "
+                              f"searches ({known}){'; ' + hint if hint else ''}")  # fmt: skip
+    return dict(ESTIMATOR_SEARCH[k] for k in ESTIMATOR_SEARCH if k in options)
 
 
 def validate_estimator(section):
