@@ -33,7 +33,10 @@ keys (:class:`~msev_cli.controllers.base.Tuning`, ``Law(tuning=...)``; docs/tuni
 them); the bound ``du_max`` is not searched: it is one value for every case of a run
 (issue 21 §1, ``controller.case_overrides`` refuses it). This module names no
 law and no case: a case has nothing to tune when its law declares no search space or the case
-says so (``Case(tunable=False)``).
+says so (``Case(tunable=False)``). On request (``estimator``, ``msev tune --estimator``), a case
+that identifies its model online also searches the estimator's tracking options
+(:data:`~msev_cli.controllers.self_tuning.ESTIMATOR_SEARCH`, issue 22 §4): opt-in, because they
+make another space, so another study, and the default one keeps its studies.
 
 The first trial of every study is the untuned default, so the study shows what tuning gains: the
 untuned and the tuned points are both trials of the same study, on the same training seeds.
@@ -59,6 +62,13 @@ import numpy as np
 from . import tune_front
 from .cache import content_key
 from .controllers import case as resolve_case
+from .controllers import case_names
+from .controllers.self_tuning import (
+    ESTIMATOR_TUNING,
+    estimator_options,
+    estimator_space,
+    tunes_estimator,
+)
 from .errors import MsevError
 from .tune_preset import PRESET_MARKER, TUNED_KEYS, preset_text, written_by_tune
 from .tune_storage import fail_stale, is_journal, open_storage, process, quiet, storage_spec
@@ -68,6 +78,7 @@ __all__ = [
     "PRESET_MARKER",
     "TuneResult",
     "default_params",
+    "estimator_cases",
     "evaluate",
     "experiment",
     "failed_seed",
@@ -101,49 +112,80 @@ DIRECTIONS = ("minimize", "minimize")
 _NOT_THE_EXPERIMENT = ("seed", "cases", "progress", "cache_dir")
 
 
-def _space(case_name):
+def estimator_cases():
+    """The cases whose estimator ``msev tune --estimator`` can search: those that identify their
+    model online (:func:`~msev_cli.controllers.self_tuning.tunes_estimator`), in registration
+    order."""
+    return tuple(c for c in case_names() if tunes_estimator(*resolve_case(c)))
+
+
+def _space(case_name, estimator=()):
     """``(law, space)`` of a case: its law's search space without the parameters that the case
-    fixes in its options (the bound ``du_max`` is run-wide and not tuned, issue 21 §1)."""
+    fixes in its options (the bound ``du_max`` is run-wide and not tuned, issue 21 §1), and with
+    ``estimator`` options (opt-in, :func:`~msev_cli.controllers.self_tuning.estimator_space`),
+    their parameters after the law's; only for a case that identifies its model online."""
     law, spec = resolve_case(case_name)
-    if law.tuning is None or not spec.tunable:
+    if not spec.tunable:
         raise MsevError(f"case {case_name!r} has nothing to tune")
-    space = {name: rng for name, rng in law.tuning.space.items()
-             if spec.options.get(name) is None}  # fmt: skip
+    space = {}
+    if law.tuning is not None:
+        space = {name: rng for name, rng in law.tuning.space.items()
+                 if spec.options.get(name) is None}  # fmt: skip
+    if estimator:
+        extra = estimator_space(estimator)  # a ConfigError for an unknown option
+        if not tunes_estimator(law, spec):
+            raise MsevError(f"--estimator {','.join(estimator)}: case {case_name!r} does not "
+                            f"identify a model online, so it has no estimator to tune (the "
+                            f"cases that do: {', '.join(estimator_cases())})")  # fmt: skip
+        space.update(extra)
     if not space:  # MV: λ = 0 is the case's, and the bound is not tuned
-        raise MsevError(f"case {case_name!r} has nothing to tune")
+        hint = " but its estimator (--estimator)" if tunes_estimator(law, spec) else ""
+        raise MsevError(f"case {case_name!r} has nothing to tune{hint}")
     return law, space
 
 
-def search_space(case_name):
-    """The search space of a case: parameter -> ``(scale, low, high)``, in the order searched;
-    MsevError for a case with nothing to tune."""
-    return dict(_space(case_name)[1])
+def search_space(case_name, estimator=()):
+    """The search space of a case, with the parameters of the ``estimator`` options
+    (:func:`_space`): parameter -> ``(scale, low, high)``, in the order searched; MsevError for
+    a case with nothing to tune."""
+    return dict(_space(case_name, estimator)[1])
 
 
 def overrides_of(case_name, params):
-    """The ``controller.case_overrides`` entry of a case for the search values ``params``."""
-    law, _ = _space(case_name)
-    return law.tuning.overrides(params)
+    """The ``controller.case_overrides`` entry of a case for the search values ``params``: its
+    law's keys and, for those of the estimator's options, ``estimator``."""
+    law, spec = resolve_case(case_name)
+    out = {} if law.tuning is None else dict(law.tuning.overrides(params))
+    if tunes_estimator(law, spec):
+        out.update(ESTIMATOR_TUNING.overrides(params))
+    return out
 
 
-def default_params(case_name, config):
-    """The search values of the case's current (untuned) settings, clipped into the space."""
+def default_params(case_name, config, estimator=()):
+    """The search values of the case's current (untuned) settings, clipped into the space; the
+    estimator's as the case runs them (its ``controller.estimator``, the ``model``'s where
+    null)."""
     from .controllers import settings
 
-    law, space = _space(case_name)
+    law, space = _space(case_name, estimator)
     ctrl = settings(case_name, config)
-    values = {k: v for k, v in law.tuning.defaults(ctrl).items() if k in space}
+    values = {} if law.tuning is None else dict(law.tuning.defaults(ctrl))
+    if estimator:
+        values.update(ESTIMATOR_TUNING.defaults(
+            {"estimator": estimator_options(config["model"], ctrl)}))  # fmt: skip
+    values = {k: v for k, v in values.items() if k in space}
     return {k: float(min(max(v, space[k][1]), space[k][2])) for k, v in values.items()}
 
 
-def experiment(case_name, config, seeds, sampler_seed=0):
+def experiment(case_name, config, seeds, sampler_seed=0, estimator=()):
     """What the objectives of ``case_name`` depend on, as a JSON-able dict: the validated
     ``config`` without the keys that a trial sets (the case's ``controller.case_overrides`` entry
-    replaces the ``controller`` keys it names, and a trial runs the case alone, so no
-    ``case_overrides`` entry counts), without the stored fronts (``controller.front``) and
-    without :data:`_NOT_THE_EXPERIMENT`, plus the training ``seeds``, the :data:`OBJECTIVE`, the
-    case's search space and the ``sampler_seed``."""
-    _, space = _space(case_name)
+    replaces the ``controller`` keys it names, ``estimator`` too when ``estimator`` options are
+    searched, and a trial runs the case alone, so no ``case_overrides`` entry counts), without
+    the stored fronts (``controller.front``) and without :data:`_NOT_THE_EXPERIMENT`, plus the
+    training ``seeds``, the :data:`OBJECTIVE`, the case's search space (with the ``estimator``
+    options' parameters: another study) and the ``sampler_seed``."""
+    _, space = _space(case_name, estimator)
     tuned = overrides_of(case_name, {name: low for name, (_, low, _) in space.items()})
     cfg = {k: v for k, v in config.items() if k not in _NOT_THE_EXPERIMENT}
     cfg["controller"] = {k: v for k, v in config["controller"].items()
@@ -153,15 +195,16 @@ def experiment(case_name, config, seeds, sampler_seed=0):
             "sampler_seed": int(sampler_seed)}  # fmt: skip
 
 
-def study_name(case_name, config, seeds, sampler_seed=0):
-    """The name of the study of ``case_name`` on this experiment and sampler seed:
-    ``"{case}-{plant}[-{plant preset}]-{12 hex digits of the hash of :func:`experiment`}"``."""
+def study_name(case_name, config, seeds, sampler_seed=0, estimator=()):
+    """The name of the study of ``case_name`` on this experiment, sampler seed and ``estimator``
+    options: ``"{case}-{plant}[-{plant preset}]-{hash}"``, the hash 12 hex digits of that of
+    :func:`experiment`."""
     plant = config["plant"]
     label = str(plant.get("name", plant.get("kind")))
     preset = plant.get("preset")
     if preset and preset != label:
         label += f"-{preset}"
-    key = content_key(experiment(case_name, config, seeds, sampler_seed))
+    key = content_key(experiment(case_name, config, seeds, sampler_seed, estimator))
     return f"{case_name}-{label}-{key[:12]}"
 
 
@@ -258,8 +301,8 @@ def measure(case_name, config, params, seeds):
         "per_seed": column,
         "seeds": [int(s) for s in seeds],
     }
-    law, _ = _space(case_name)
-    if law.tuning.records is not None:
+    law, _ = resolve_case(case_name)
+    if law.tuning is not None and law.tuning.records is not None:
         cfg = validate(_trial_config(case_name, config, params))
         attrs.update(law.tuning.records(settings(case_name, cfg)))
     return {"values": [float(np.mean(column["rms_e"])), float(np.mean(column["rms_du"]))],
@@ -303,14 +346,16 @@ def _sampler(seed):
     return optuna.samplers.TPESampler(seed=int(seed))
 
 
-def _worker(case_name, config, seeds, n_trials, url, name, worker, budget=None, sampler_seed=0):
-    """One process of a parallel study: up to ``n_trials`` trials of the study ``name``, and
-    none once the study holds ``budget`` trials (:func:`_budget_spent`: those that other
-    processes, on this machine or others, run count too)."""
+def _worker(case_name, config, seeds, n_trials, url, name, worker, budget=None, sampler_seed=0,
+            estimator=()):  # fmt: skip
+    """One process of a parallel study: up to ``n_trials`` trials of the study ``name`` (of the
+    case's space with the ``estimator`` options), and none once the study holds ``budget``
+    trials (:func:`_budget_spent`: those that other processes, on this machine or others, run
+    count too)."""
     import optuna
 
     quiet()
-    _, space = _space(case_name)
+    _, space = _space(case_name, estimator)
     study = optuna.load_study(study_name=name, storage=open_storage(url),
                               sampler=_sampler(_trial_seed(name, sampler_seed, worker, -1)))  # fmt: skip
     who = process()
@@ -395,7 +440,7 @@ class TuneResult(dict):
 
 
 def tune(case_name, config, *, trials=40, seeds=range(5), jobs=2, storage, progress=False,
-         sampler_seed=0):  # fmt: skip
+         sampler_seed=0, estimator=()):  # fmt: skip
     """Tune one case with Optuna's multi-objective TPE; return a :class:`TuneResult`.
 
     Parameters
@@ -422,20 +467,26 @@ def tune(case_name, config, *, trials=40, seeds=range(5), jobs=2, storage, progr
         Print a line per completed trial on stderr.
     sampler_seed : int
         The seed of the study's sampler; each sampler seed is a study of its own.
+    estimator : sequence of str
+        Estimator options to search besides the law's weights (opt-in; names of
+        :data:`~msev_cli.controllers.self_tuning.ESTIMATOR_SEARCH`), for a case that identifies
+        its model online (``mv`` too, which has nothing else to tune); another study than
+        without them.
     """
     import sys
 
     import optuna
 
     quiet()
-    _space(case_name)
+    estimator = tuple(estimator)
+    _space(case_name, estimator)
     seeds = [int(s) for s in seeds]
-    name = study_name(case_name, config, seeds, sampler_seed)
+    name = study_name(case_name, config, seeds, sampler_seed, estimator)
     study = optuna.create_study(study_name=name, storage=open_storage(storage),
                                 load_if_exists=True, directions=list(DIRECTIONS),
                                 sampler=_sampler(_trial_seed(name, sampler_seed, 0, -1)))  # fmt: skip
     fail_stale(study, storage)
-    defaults = default_params(case_name, config)
+    defaults = default_params(case_name, config, estimator)
     live = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.WAITING,
             optuna.trial.TrialState.RUNNING)  # fmt: skip
     if not any(t.state in live and _is_default(t, defaults) for t in study.get_trials()):
@@ -449,12 +500,12 @@ def tune(case_name, config, *, trials=40, seeds=range(5), jobs=2, storage, progr
     workers = max(1, min(int(jobs), remaining))
     args = (case_name, config, seeds)
     if remaining > 0 and workers == 1:  # in this process: no worker to start
-        _worker(*args, remaining, storage, name, 0, trials, sampler_seed)
+        _worker(*args, remaining, storage, name, 0, trials, sampler_seed, estimator)
     elif remaining > 0:
         shares = [remaining // workers + (w < remaining % workers) for w in range(workers)]
         with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-            futures = [pool.submit(_worker, *args, n, storage, name, w, trials, sampler_seed)
-                       for w, n in enumerate(shares)]  # fmt: skip
+            futures = [pool.submit(_worker, *args, n, storage, name, w, trials, sampler_seed,
+                                   estimator) for w, n in enumerate(shares)]  # fmt: skip
             seen = 0
             while not all(f.done() for f in futures):
                 time.sleep(0.5)

@@ -33,6 +33,38 @@ def _seeds(text):
     return out
 
 
+def _estimator(text):
+    """``"forgetting,max_trace"`` -> the estimator options that ``msev tune --estimator``
+    searches (:func:`msev_cli.controllers.self_tuning.estimator_space` checks them)."""
+    from ..controllers.self_tuning import estimator_space
+    from ..errors import ConfigError
+
+    options = [part.strip() for part in text.split(",") if part.strip()]
+    try:
+        estimator_space(options)
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(f"{exc.value or text!r}: {exc.rule}") from None
+    return options
+
+
+def _estimator_help():
+    """The help of ``--estimator``: the options, their search parameters and ranges, and the
+    cases that take them, from their declarations."""
+    from ..controllers.self_tuning import ESTIMATOR_SEARCH
+    from ..tune import estimator_cases
+
+    ranges = ", ".join(
+        f"{option} ({param} {scale}-uniform in [{low:g}, {high:g}])"
+        for option, (param, (scale, low, high)) in ESTIMATOR_SEARCH.items()
+    )
+    return (f"also search these options of the estimator (eq. 12), for each case that identifies "
+            f"its model online ({', '.join(estimator_cases())}; mv has nothing else to tune): "
+            f"{ranges}, where forgetting_gap = 1 - lambda (the forgetting factor), max_trace "
+            f"bounds the covariance's trace and reset_trace resets the covariance to p0*I below "
+            f"it. Opt-in: another study than without it, and the preset's case_overrides hold the "
+            f"case's estimator: {{...}}")  # fmt: skip
+
+
 def tune_parser():
     parser = ArgumentParser(
         prog="msev tune",
@@ -49,13 +81,16 @@ def tune_parser():
             "experiment (case, plant, configuration, seeds, sampler seed), so a stopped tuning "
             "resumes when the same experiment is run again, and processes that run the same one "
             "share its study and budget. KEY=VALUE overrides set the experiment, as for msev "
-            "run. See docs/tuning.md."
+            "run. With --estimator, the cases that identify their model online also search the "
+            "estimator's tracking options; opt-in, so a default tuning keeps its studies. See "
+            "docs/tuning.md."
         ),
         epilog=(
             "examples:\n  msev tune adaptive fixed --trials 40 --seeds 0-4\n"
             "  msev tune pid plant=armax --preset armax_tuned\n"
             "  msev tune lqg --sampler-seed 0,1,2   # three studies, the spread of tuning\n"
             "  msev tune adaptive --storage /shared/tune.journal   # on each machine\n"
+            "  msev tune adaptive mv --estimator forgetting,max_trace   # the estimator too\n"
             "  msev run controller=armax_tuned plant=armax"
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -71,6 +106,8 @@ def tune_parser():
                         help="the sampler's seeds, each a study of its own with the whole budget "
                         "(default 0); the fronts are pooled, and the result line gives the "
                         "spread of the chosen J across them")  # fmt: skip
+    parser.add_argument("--estimator", type=_estimator, default=[], metavar="OPTION[,OPTION...]",
+                        help=_estimator_help())  # fmt: skip
     parser.add_argument("--jobs", type=int, default=None,
                         help="worker processes (default: every core)")  # fmt: skip
     parser.add_argument("--storage", default="runs/tune/tune.db",
@@ -121,7 +158,7 @@ def _preset_path(opts):
 
 def cmd_tune(args):
     from ..controllers import case_names
-    from ..tune import pool, storage_spec, tune
+    from ..tune import pool, search_space, storage_spec, tune
 
     opts = tune_parser().parse_intermixed_args(args)
     cases = [a for a in opts.args if "=" not in a]
@@ -135,6 +172,11 @@ def cmd_tune(args):
                              f"{'; ' + hint if hint else ''}")  # fmt: skip
     if opts.trials < 1:
         raise UsageError(f"invalid argument: --trials {opts.trials}: must be >= 1")
+    for name in cases:  # each case's space, before any tuning: one line, exit status 2
+        try:
+            search_space(name, opts.estimator)
+        except MsevError as exc:
+            raise UsageError(str(exc)) from None
     storage = storage_spec(opts.storage)  # one line, exit status 2, for anything else
     config = checked_config(overrides)  # as msev run checks them: one line, exit status 2
     preset_path = _preset_path(opts) if opts.preset else None
@@ -146,8 +188,8 @@ def cmd_tune(args):
     choices = []
     for name in cases:
         results = [tune(name, config, trials=opts.trials, seeds=opts.seeds, jobs=jobs,
-                        storage=storage, progress=sys.stderr.isatty(), sampler_seed=s)
-                   for s in opts.sampler_seed]  # fmt: skip
+                        storage=storage, progress=sys.stderr.isatty(), sampler_seed=s,
+                        estimator=opts.estimator) for s in opts.sampler_seed]  # fmt: skip
         choice = pool(results)
         choices.append(choice)
         print(result_line(choice, results, opts.storage))
