@@ -175,8 +175,8 @@ def test_elevator_effectiveness_and_thrust_scale_scale_their_terms():
         (["scenario.events=[{t:30.0,cg_shift:[0.01]}]"], "scenario.events[0].cg_shift",
          "list of 3"),
         (["scenario.events=[{t:30.0}]"], "scenario.events[0]", "sets no quantity"),
-        (["plant=jsbsim", "scenario.events=[{t:30.0,mass_scale:0.9}]"],
-         "scenario.events[0].mass_scale", "no scenario quantities"),
+        (["plant=jsbsim", "scenario.events=[{t:30.0,b:[0.8]}]"], "scenario.events[0].b",
+         "unknown quantity"),
     ],
 )  # fmt: skip
 def test_a_bad_event_is_refused_before_any_work_in_one_line(compose, overrides, key, rule):

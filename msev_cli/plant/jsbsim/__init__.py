@@ -6,5 +6,6 @@ Modules: :mod:`.config` (the section and the aircraft presets, found without imp
 :mod:`.linearize` (central differences of its state derivative, for Fig. 14), :mod:`.fork` (work
 on a forked copy), :mod:`.units`,
 :mod:`.nominal` (eq. (31) on forked copies), :mod:`.prior` (the prior model identified on the
-model aircraft) and :mod:`.loop` (the loop plant of Fig. 1). Nothing is imported here.
+model aircraft), :mod:`.scenario` (a scenario's events on the truth) and :mod:`.loop` (the loop
+plant of Fig. 1). Nothing is imported here.
 """

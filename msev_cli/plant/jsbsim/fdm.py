@@ -8,8 +8,9 @@ Loading
     binds TCP port 5137 and UDP port 5139; the c172x and the f16 write CSV files into JSBSim's root
     directory, which is the installed package), msev's inner loops (:func:`inner_loops_xml`) are
     added as a ``<system>``, and a point mass of weight 0 (``msev mismatch``) is added to the mass
-    balance, for the truth's mismatch. JSBSim reads every file while loading; the copy is deleted
-    at once. Nothing is written anywhere else, and no port is opened.
+    balance, for the truth's mismatch; a truth whose scenario has events gets the edits of their
+    quantities, neutral until an event (:mod:`~msev_cli.plant.jsbsim.scenario`). JSBSim reads
+    every file while loading; the copy is deleted at once. Nothing is written anywhere else, and no port is opened.
 Trim
     JSBSim's own trim (``simulation/do_simple_trim = 1``) in wings-level flight at a true airspeed
     and altitude, heading north; a failure raises :class:`TrimError`, one line naming the
@@ -50,6 +51,7 @@ from ... import state as st
 from ...errors import MsevError
 from .fork import fork_finish, fork_start, quiet
 from .linearize import Linearization
+from .scenario import MASS_QUANTITIES, edit_copy
 from .units import FT, INCH, LB
 
 __all__ = ["Flight", "TrimError", "inner_loops_xml", "sanitized_copy"]
@@ -127,13 +129,15 @@ def inner_loops_xml(engines):
     return f'<?xml version="1.0"?>\n<system name="msev inner loops">\n{head}{body}</system>\n'
 
 
-def sanitized_copy(aircraft, source_dir, dest, hysteresis=True):
+def sanitized_copy(aircraft, source_dir, dest, hysteresis=True, quantities=()):
     """Copy ``source_dir/<aircraft>`` into ``dest/<aircraft>`` and edit the copy's main XML file:
     no top-level ``<input>``/``<output>`` (ports, sockets, CSV files), msev's inner loops as a
     ``<system>`` (before the first system, autopilot or flight control, so that they act in the
-    same step) and msev's point mass of weight 0; without ``hysteresis``, no actuator's
+    same step) and msev's point mass of weight 0, the last; without ``hysteresis``, no actuator's
     ``<hysteresis_width>`` (the c172x's elevator ignores any command change below 0.05 rad of
-    surface, 0.1 of ``elevator-cmd-norm``). Returns the number of engines."""
+    surface, 0.1 of ``elevator-cmd-norm``); for a truth's scenario, the edits of its
+    ``quantities`` (:func:`msev_cli.plant.jsbsim.scenario.edit_copy`). Returns the number of
+    engines."""
     target = Path(dest) / aircraft
     shutil.copytree(Path(source_dir) / aircraft, target)
     path = target / f"{aircraft}.xml"
@@ -151,7 +155,9 @@ def sanitized_copy(aircraft, source_dir, dest, hysteresis=True):
     (target / "Systems" / "msev_inner_loops.xml").write_text(inner_loops_xml(engines))
     at = next((i for i, c in enumerate(root) if c.tag in ("system", "autopilot", "flight_control")),
               len(root))  # fmt: skip
-    root.insert(at, ET.Element("system", {"file": "msev_inner_loops"}))
+    inner = ET.Element("system", {"file": "msev_inner_loops"})
+    root.insert(at, inner)
+    edit_copy(root, quantities, after=inner)
     balance = root.find("mass_balance")
     mass = ET.SubElement(balance, "pointmass", {"name": POINT_MASS})
     ET.SubElement(mass, "weight", {"unit": "LBS"}).text = "0"
@@ -172,9 +178,11 @@ class Flight(Linearization):
         returns it.
     T : float
         Sampling period [s]; one sample is ``T * rate`` JSBSim steps.
+    quantities : iterable of str
+        A truth's scenario quantities, whose edits its copy gets (none: the aircraft as it is).
     """
 
-    def __init__(self, section, T):
+    def __init__(self, section, T, quantities=()):
         import jsbsim
 
         from .config import aircraft_file
@@ -186,7 +194,7 @@ class Flight(Linearization):
         jsbsim.FGJSBBase().debug_lvl = 0
         with tempfile.TemporaryDirectory(prefix="msev-jsbsim-") as tmp, quiet():
             self.engines = sanitized_copy(
-                self.aircraft, source, tmp, section["actuator_hysteresis"]
+                self.aircraft, source, tmp, section["actuator_hysteresis"], quantities
             )
             fdm = jsbsim.FGFDMExec(jsbsim.get_default_root_dir())
             fdm.set_debug_level(0)
@@ -199,6 +207,8 @@ class Flight(Linearization):
         index = [fdm[f"inertia/pointmass-weight-lbs[{i}]"] for i in range(64)
                  if fdm.get_property_manager().hasNode(f"inertia/pointmass-weight-lbs[{i}]")]  # fmt: skip
         self.point_mass_index = len(index) - 1
+        #: whether the mass balance has the scenario's point masses, before msev's mismatch
+        self.scenario_masses = bool(set(quantities) & set(MASS_QUANTITIES))
         self.trim_inputs = None
         #: X [m] of the start (the trajectory's first waypoint): JSBSim's X is from the start
         self.x_origin = 0.0

@@ -7,7 +7,9 @@ the loop flies is the same aircraft with the ``mismatch``: a point mass of (mass
 mass, an altitude offset at the start and JSBSim's own fuel burn (the model's fuel is frozen);
 or the aircraft that ``truth`` gives (a mapping of plant keys merged over the model's, for
 example ``truth={aircraft: c172p}``). ``disturbance`` adds msev's turbulence, written into
-JSBSim's ``atmosphere/gust-*`` properties, the same gusts in every case.
+JSBSim's ``atmosphere/gust-*`` properties, the same gusts in every case. ``scenario``'s events
+change the truth from their samples on (:mod:`~msev_cli.plant.jsbsim.scenario`: the mass, the
+CG, the elevator's effectiveness and the thrust, through JSBSim's own properties).
 
 The log has the aircraft's groups (``/nominal``, ``/linearization/time_constant``,
 ``/prior/theta``, ``/disturbance/gust``), so the report's figures 3–17 are drawn as for the
@@ -35,8 +37,10 @@ from ..flight import (
     validate_stages,
 )
 from ..presets import truth_section
+from ..scenario import Schedule
 from ..scenario import validate as validate_scenario
-from .config import resolve_preset, validate_mismatch
+from . import scenario as truth_events
+from .config import aircraft_file, resolve_preset, validate_mismatch
 from .config import validate_plant as _validate_section
 
 __all__ = ["JSBSimLoopPlant", "SAMPLE_FLOATS", "SECTIONS", "build", "default_samples", "from_config", "prediction_cost",
@@ -76,7 +80,9 @@ def _truth(cfg, plant, T):
 def validate(cfg: Mapping) -> dict:
     """The kind's sections of a composed configuration whose ``T`` is checked, each checked and
     normalised: ``plant``, ``truth``, ``trajectory`` (the preset's), ``nominal`` (bounds: the
-    plant's elevator bounds unless given), ``disturbance``, ``mismatch`` and ``prior``."""
+    plant's elevator bounds unless given), ``disturbance``, ``mismatch``, ``prior`` and
+    ``scenario`` (an event that the truth's aircraft cannot fly refused:
+    :func:`~msev_cli.plant.jsbsim.scenario.check_aircraft`)."""
     T = cfg["T"]
     out = {"plant": validate_plant(cfg["plant"], T=T)}
     out["truth"] = _truth(cfg, out["plant"], T)
@@ -85,14 +91,12 @@ def validate(cfg: Mapping) -> dict:
         nominal["bounds"] = list(out["plant"]["elevator_bounds"])
     out.update(validate_stages(cfg, trajectory_section(cfg), nominal))
     out["mismatch"] = validate_mismatch(cfg.get("mismatch"))
-    out["scenario"] = validate_scenario(cfg.get("scenario"), QUANTITIES, cfg["samples"], T,
-                                        "jsbsim")  # fmt: skip
+    out["scenario"] = validate_scenario(cfg.get("scenario"), truth_events.QUANTITIES,
+                                        cfg["samples"], T, "jsbsim")  # fmt: skip
+    flown = out["truth"] or out["plant"]
+    truth_events.check_aircraft(out["scenario"]["events"],
+                                aircraft_file(flown["aircraft"], flown["aircraft_dir"]))  # fmt: skip
     return out
-
-
-#: The scenario's quantities on a JSBSim aircraft: none yet (a scenario with events is refused,
-#: docs/config.md).
-QUANTITIES: dict = {}
 
 
 #: The cost of the nominal search's prediction (:func:`prediction_cost`): seconds per JSBSim
@@ -162,6 +166,7 @@ def build(config, progress=False):
         config["plant"] if truth is None else truth, ref, config["T"], config["mismatch"],
         own_mismatch=truth is None, turbulence_factory=turbulence,
     )  # fmt: skip
+    plant.events = list(config["scenario"]["events"])
     plant.groups, attrs = log_groups(ref, plant.input_units, config["prior"])
     trim = {f"trim_{k}": float(v) for k, v in ref["trim"].items() if not isinstance(v, dict)}
     plant.attrs = {
@@ -189,13 +194,17 @@ class JSBSimLoopPlant(FlightLoopPlant):
     The input deviation is the elevator command's: δE(k) = δE_nom(k) + Δu(k), clipped to
     ``plant.elevator_bounds``; msev's inner loops hold the wings level and the airspeed. The
     elevator's actuator is the aircraft's own FCS (``plant.actuator: aircraft``). Each case
-    flies a fresh truth, started from the model's trim.
+    flies a fresh truth, started from the model's trim, whose copy has the edits of the
+    scenario's quantities; the events act on it from their samples
+    (:class:`~msev_cli.plant.jsbsim.scenario.TruthEvents`).
     """
 
     kind = "jsbsim"
     input_units = "1"
     units = {**FlightLoopPlant.units, "throttle": "1", "mass": "kg", "delta_cmd": "input",
              "delta_applied": "rad"}  # fmt: skip
+    scenario_columns = truth_events.COLUMNS
+    scenario_units = truth_events.UNITS
 
     #: The elevator's deflection that the log records as applied (``delta_applied``): the
     #: surface angle that the aircraft's FCS and its actuator give.
@@ -206,6 +215,8 @@ class JSBSimLoopPlant(FlightLoopPlant):
         self.section, self.ref, self.T, self.mismatch = section, ref, float(T), mismatch
         self.point_mass = (mismatch["mass_scale"] - 1.0) * ref["mass"] if own_mismatch else 0.0
         self.bounds = tuple(section["elevator_bounds"])
+        #: the scenario's events (validated), applied to the truth of each case
+        self.events = []
 
     def _truth(self):
         """A fresh truth: trimmed by JSBSim at its own mass (the point mass on), altitude0 +
@@ -213,7 +224,8 @@ class JSBSimLoopPlant(FlightLoopPlant):
         equilibrium (engine, actuators) and deviates through the mismatch only."""
         from .fdm import Flight
 
-        flight = Flight(self.section, self.T)
+        quantities = {name for event in self.events for name in event if name != "t"}
+        flight = Flight(self.section, self.T, quantities)
         flight.x_origin = self.ref["trajectory"].x0
         if self.point_mass:
             flight.set_point_mass(self.point_mass, self.mismatch["point_mass_offset"])
@@ -233,9 +245,14 @@ class JSBSimLoopPlant(FlightLoopPlant):
         self._delta_applied = np.full(K, np.nan)
         self._mass = np.full(K + 1, np.nan)
         self._mass[0] = self.flight.mass
+        self._schedule = Schedule(self.events, self.T)
+        self._truth_events = truth_events.TruthEvents(self.flight)
 
     def apply(self, k, du):
         flight = self.flight
+        due = self._schedule.due(k)
+        if due:
+            self._truth_events.act(due)
         lo, hi = self.bounds
         de_nom = float(self.nominal.u[k, st.DE])
         de = de_nom + du
