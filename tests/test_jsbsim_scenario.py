@@ -115,7 +115,7 @@ def test_elevator_effectiveness_scales_the_pitching_moment_of_a_deflection(compo
     assert surface[0.5, de + 0.1] == surface[1.0, de + 0.1] > surface[1.0, de]
 
 
-@pytest.mark.parametrize("aircraft", ["c172x", "f16"])
+@pytest.mark.parametrize("aircraft", ["c172x", "f16", "737"])  # a propeller, a jet, two jets
 def test_thrust_scale_gives_the_thrust_times_the_scale_at_the_thruster(compose, aircraft):
     flight = _truth(compose, ["thrust_scale"], aircraft)
     fdm = flight.fdm

@@ -3,5 +3,6 @@
 # sample at or after its time t on (docs/config.md, scenario):
 #   msev run scenario=payload_drop
 #   msev run plant=armax 'scenario.events=[{t:600.0,b:[0.8,0.3]}]' scenario.name=b_jump
+#   msev run plant=jsbsim scenario=elevator_loss   # the same files on JSBSim (docs/aircraft.md)
 name: calm
 events: []

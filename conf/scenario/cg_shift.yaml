@@ -10,6 +10,10 @@
 # Why not more: at the 25 m/s trim each mm aft needs 2.8 mrad more (nose-down) elevator, so 9 mm
 # (4.7 % of the chord) already needs more than the correction's authority controller.du_max =
 # 0.025 rad; measured on seed 0 with 8 mm, every law climbs away (RMS e above 70 m).
+#
+# On plant=jsbsim (docs/aircraft.md, Scenario events on JSBSim): the same 5 mm is 0.34 % of the
+# c172x's 1.49 m chord (extra elevator command +0.004, du_max 0.05) and 0.15 % of the f16's
+# 3.45 m (+0.001, du_max 0.029): mild there; the mass and the inertia about the CG are kept.
 name: cg_shift
 events:
   - {t: 300.0, cg_shift: [-0.005, 0.0, 0.0]}

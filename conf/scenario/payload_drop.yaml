@@ -13,6 +13,11 @@
 # to 0.95 needs 0.013 rad more elevator, 0.91 (1 kg) 0.024 rad and 0.82 (2 kg) 0.053 rad (the
 # trim of the model with the drop); measured on seed 0, every law climbs away with 0.91 (RMS e
 # above 100 m) and 0.82 (over 700 m within 90 s), so those drops compare no law with another.
+#
+# On plant=jsbsim (docs/aircraft.md, Scenario events on JSBSim): 5 % of the truth is 57 kg of the
+# c172x's 1136 kg (about a passenger) and 473 kg of the f16's 9451 kg (about a 1000 lb store); the
+# whole inertia tensor drops with it. Extra elevator command at the trim: +0.010 (c172x, du_max
+# 0.05) and +0.002 (f16, du_max 0.029).
 name: payload_drop
 events:
   - {t: 300.0, mass_scale: 0.95}
