@@ -35,7 +35,8 @@ import numpy as np
 from ..errors import ConfigError
 from ..validators import as_finite, did_you_mean, unknown_key_rule
 
-__all__ = ["CALM", "Schedule", "event_sample", "events_table", "validate"]
+__all__ = ["CALM", "FLIGHT_COLUMNS", "FLIGHT_QUANTITIES", "FLIGHT_UNITS", "Schedule", "event_sample",
+           "events_table", "validate"]  # fmt: skip
 
 #: The scenario of a run without events (``conf/scenario/calm.yaml``).
 CALM = {"name": "calm", "events": []}
@@ -159,6 +160,26 @@ def vector_rule(length, what):
         return [as_finite(key, v, text) for v in value]
 
     return check
+
+
+#: The quantities of both aircraft kinds (``aircraft`` and ``jsbsim``) and their rules (what
+#: each changes is the kind's: :mod:`msev_cli.plant.aircraft.scenario`,
+#: :mod:`msev_cli.plant.jsbsim.scenario`).
+FLIGHT_QUANTITIES = {
+    "mass_scale": scale_rule(minimum_open=True),
+    "cg_shift": vector_rule(3, "the CG's shift [m] in body axes x forward, y right, z down"),
+    "elevator_effectiveness": scale_rule(),
+    "thrust_scale": scale_rule(),
+}
+
+#: The aircraft quantities' columns of the log's ``/scenario/events``, and their units.
+FLIGHT_COLUMNS = (
+    ("mass_scale", "mass_scale"),
+    ("cg_shift", "cg_shift_x,cg_shift_y,cg_shift_z"),
+    ("elevator_effectiveness", "elevator_effectiveness"),
+    ("thrust_scale", "thrust_scale"),
+)
+FLIGHT_UNITS = ("1", "m", "m", "m", "1", "1")
 
 
 class Schedule:

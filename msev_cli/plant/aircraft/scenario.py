@@ -30,27 +30,16 @@ Nothing here loads numba: it is imported to validate a configuration.
 
 from __future__ import annotations
 
-from ..scenario import scale_rule, vector_rule
+from ..scenario import FLIGHT_COLUMNS, FLIGHT_QUANTITIES, FLIGHT_UNITS
 from . import params as layout
 
 __all__ = ["COLUMNS", "INITIAL", "QUANTITIES", "event_params", "mass_at"]
 
 #: The aircraft's quantities and their rules (:func:`msev_cli.plant.scenario.validate`).
-QUANTITIES = {
-    "mass_scale": scale_rule(minimum_open=True),
-    "cg_shift": vector_rule(3, "the CG's shift [m] in body axes x forward, y right, z down"),
-    "elevator_effectiveness": scale_rule(),
-    "thrust_scale": scale_rule(),
-}
+QUANTITIES = FLIGHT_QUANTITIES
 
 #: The quantities' columns of the log's ``/scenario/events``, and their units.
-COLUMNS = (
-    ("mass_scale", "mass_scale"),
-    ("cg_shift", "cg_shift_x,cg_shift_y,cg_shift_z"),
-    ("elevator_effectiveness", "elevator_effectiveness"),
-    ("thrust_scale", "thrust_scale"),
-)
-UNITS = ("1", "m", "m", "m", "1", "1")
+COLUMNS, UNITS = FLIGHT_COLUMNS, FLIGHT_UNITS
 
 #: The quantities' values before any event: ``mass_scale`` as (s, t_e).
 INITIAL = {"mass_scale": (1.0, 0.0), "cg_shift": (0.0, 0.0, 0.0), "elevator_effectiveness": 1.0,

@@ -57,28 +57,17 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 from ...errors import ConfigError
-from ..scenario import scale_rule, vector_rule
+from ..scenario import FLIGHT_COLUMNS, FLIGHT_QUANTITIES, FLIGHT_UNITS
 from .units import FT, INCH
 
 __all__ = ["COLUMNS", "QUANTITIES", "UNITS", "TruthEvents", "arrangement", "check_aircraft",
            "edit_copy", "mass_properties"]  # fmt: skip
 
-#: The quantities and their rules (:func:`msev_cli.plant.scenario.validate`): the Aerosonde's.
-QUANTITIES = {
-    "mass_scale": scale_rule(minimum_open=True),
-    "cg_shift": vector_rule(3, "the CG's shift [m] in body axes x forward, y right, z down"),
-    "elevator_effectiveness": scale_rule(),
-    "thrust_scale": scale_rule(),
-}
+#: The quantities and their rules (:func:`msev_cli.plant.scenario.validate`): both aircraft kinds'.
+QUANTITIES = FLIGHT_QUANTITIES
 
-#: The quantities' columns of the log's ``/scenario/events``, and their units: the Aerosonde's.
-COLUMNS = (
-    ("mass_scale", "mass_scale"),
-    ("cg_shift", "cg_shift_x,cg_shift_y,cg_shift_z"),
-    ("elevator_effectiveness", "elevator_effectiveness"),
-    ("thrust_scale", "thrust_scale"),
-)
-UNITS = ("1", "m", "m", "m", "1", "1")
+#: The quantities' columns of the log's ``/scenario/events``, and their units.
+COLUMNS, UNITS = FLIGHT_COLUMNS, FLIGHT_UNITS
 
 #: The quantities that the point masses of :data:`OFFSETS` carry.
 MASS_QUANTITIES = ("mass_scale", "cg_shift")
