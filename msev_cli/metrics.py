@@ -28,6 +28,7 @@ METRICS = {
     "unstable_fraction": "fraction of the steps run whose frozen-time closed loop has radius >= 1",
     "nmp_fraction": "fraction of the steps run whose estimated B has a zero outside |z| = 1",
     "parameter_error": "mean ||theta_hat - theta_true|| / ||theta_true|| after the transient",
+    "model_error": "mean ||h_hat - h_true|| / ||h_true|| (first M Markov parameters) after it",
 }
 
 #: the metrics :func:`case_metrics` computes (``time_constant_agreement`` comes from
@@ -38,7 +39,11 @@ CASE_METRICS = (
 )  # fmt: skip
 
 #: the health of the adaptive loop (:func:`health_metrics`), for the cases that log its datasets
-HEALTH_METRICS = ("unstable_fraction", "nmp_fraction", "parameter_error")
+HEALTH_METRICS = ("unstable_fraction", "nmp_fraction", "parameter_error", "model_error")
+
+#: The per-step errors against the truth (:func:`health_series`) that a case logs where the
+#: truth is known, and whose means after the transient are the metrics of the same names.
+HEALTH_SERIES = ("parameter_error", "model_error")
 
 #: The weights of J and the transient of the bias when a configuration has no ``evaluation``
 #: section (a log written before it existed); conf/config.yaml holds the same values
@@ -82,13 +87,19 @@ def correction_rate(du):
     return rate[np.isfinite(rate)]
 
 
-def tracking_bias(tracking_error, transient=EVALUATION["transient"]):
-    """The mean of the tracking error after its first ``transient`` samples, over the finite
+def mean_after_transient(values, transient=EVALUATION["transient"]):
+    """The mean of a per-step series after its first ``transient`` samples, over the finite
     ones; NaN when none is left (a run no longer than the transient, or a case that failed
     within it)."""
-    e = np.asarray(tracking_error, dtype=float)[int(transient) :]
-    e = e[np.isfinite(e)]
-    return float(np.mean(e)) if e.size else float("nan")
+    v = np.asarray(values, dtype=float)[int(transient) :]
+    v = v[np.isfinite(v)]
+    return float(np.mean(v)) if v.size else float("nan")
+
+
+def tracking_bias(tracking_error, transient=EVALUATION["transient"]):
+    """The mean of the tracking error after its first ``transient`` samples
+    (:func:`mean_after_transient`)."""
+    return mean_after_transient(tracking_error, transient)
 
 
 def evaluation_cost(mean_square_error, mean_square_correction, mean_square_rate, rho_u, rho_r):
@@ -165,18 +176,82 @@ def _fraction_at_least(values, limit, strict=False):
 
 
 def parameter_errors(theta, theta_true):
-    """‖Θ̂(k) − Θ‖ / ‖Θ‖ at every step (Euclidean norms over [a, b, d]; NaN where Θ̂(k) is not
-    finite, and everywhere when ‖Θ‖ = 0)."""
+    """‖Θ̂(k) − Θ(k)‖ / ‖Θ(k)‖ at every step (Euclidean norms over [a, b, d]).
+
+    Parameters
+    ----------
+    theta : array_like, shape (K, 3n)
+        Θ̂(k).
+    theta_true : array_like, shape (3n,) or (K, 3n)
+        The truth: one Θ for every step, or the one in force at each step.
+
+    Returns
+    -------
+    ndarray, shape (K,)
+        NaN where Θ̂(k) is not finite or ‖Θ(k)‖ = 0.
+    """
     theta = np.atleast_2d(np.asarray(theta, dtype=float))
     true = np.asarray(theta_true, dtype=float)
-    scale = float(np.linalg.norm(true))
-    if scale == 0.0:
-        return np.full(len(theta), np.nan)
-    return np.linalg.norm(theta - true, axis=-1) / scale
+    scale = np.broadcast_to(np.linalg.norm(true, axis=-1), theta.shape[:1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.linalg.norm(theta - true, axis=-1) / scale
+    return np.where(scale > 0.0, out, np.nan)
 
 
-def health_metrics(radius=None, b_zeros=None, theta=None, theta_true=None,
-                   transient=EVALUATION["transient"]):  # fmt: skip
+def theta_in_order(truth, order):
+    """The truth's rows [a, b, d] of its own order m in the model's order n: each polynomial
+    zero-padded to n; None when m > n (no Θ of the model is the plant) or the truth is None.
+
+    Parameters
+    ----------
+    truth : array_like, shape (K, 3m), or None
+    order : int
+        n.
+    """
+    if truth is None:
+        return None
+    truth = np.asarray(truth, dtype=float)
+    m = truth.shape[-1] // 3
+    if m > order:
+        return None
+    out = np.zeros((*truth.shape[:-1], 3, int(order)))
+    out[..., :m] = truth.reshape(*truth.shape[:-1], 3, m)
+    return out.reshape(*truth.shape[:-1], 3 * int(order))
+
+
+def health_series(theta, theta_true=None, markov_true=None):
+    """The per-step errors of a case's estimate against the truth, where it is known
+    (:data:`HEALTH_SERIES`).
+
+    Parameters
+    ----------
+    theta : array_like, shape (K, 3n)
+        Θ̂(k).
+    theta_true : array_like, shape (K, 3n) or (3n,), optional
+        The true Θ in the model's order in force at each step (:func:`theta_in_order`); None:
+        not known, no ``parameter_error``.
+    markov_true : array_like, shape (K, M), optional
+        The truth's first M Markov parameters at each step
+        (:meth:`~msev_cli.plant.loop.LoopPlant.true_markov`); None: no ``model_error``.
+
+    Returns
+    -------
+    dict
+        ``parameter_error`` (:func:`parameter_errors`) and ``model_error``
+        (:func:`msev_cli.model_error.model_errors`), each (K,), where its truth is given.
+    """
+    from .model_error import model_errors
+
+    theta = np.atleast_2d(np.asarray(theta, dtype=float))
+    out = {}
+    if theta_true is not None:
+        out["parameter_error"] = parameter_errors(theta, theta_true)
+    if markov_true is not None:
+        out["model_error"] = model_errors(theta, theta.shape[1] // 3, markov_true)
+    return out
+
+
+def health_metrics(radius=None, b_zeros=None, errors=None, transient=EVALUATION["transient"]):
     """The health of the adaptive loop over one case (:data:`HEALTH_METRICS`), from its series.
 
     Parameters
@@ -186,33 +261,29 @@ def health_metrics(radius=None, b_zeros=None, theta=None, theta_true=None,
         has none, and ``unstable_fraction`` is left out.
     b_zeros : array_like, shape (K,), optional
         The largest |zero| of B̂ (``b_zero_radius``); None: ``nmp_fraction`` is left out.
-    theta : array_like, shape (K, 3n), optional
-        Θ̂(k); None: ``parameter_error`` is left out.
-    theta_true : array_like, shape (3n,), optional
-        The true plant's [a, b, d] in the model's order; None (not known): the error is NaN.
+    errors : dict, optional
+        The case's per-step errors against the truth (:func:`health_series`); None: the case
+        has no Θ̂ (a model-free law), and the errors are left out.
     transient : int
-        The samples left out of the parameter error (``evaluation.transient``).
+        The samples left out of the errors' means (``evaluation.transient``).
 
     Returns
     -------
     dict
         ``unstable_fraction``: the share of the steps run with radius ≥ 1; ``nmp_fraction``: with
-        a zero of B̂ strictly outside the unit circle; ``parameter_error``: the mean of
-        :func:`parameter_errors` over the finite steps after ``transient`` (NaN when none is
-        left).
+        a zero of B̂ strictly outside the unit circle; ``parameter_error`` and ``model_error``:
+        the mean of each per-step error over the finite steps after ``transient``
+        (:func:`mean_after_transient`), NaN where the truth is not known.
     """
     out = {}
     if radius is not None:
         out["unstable_fraction"] = _fraction_at_least(radius, 1.0)
     if b_zeros is not None:
         out["nmp_fraction"] = _fraction_at_least(b_zeros, 1.0, strict=True)
-    if theta is not None:
-        error = float("nan")
-        if theta_true is not None:
-            errors = parameter_errors(theta, theta_true)[int(transient) :]
-            errors = errors[np.isfinite(errors)]
-            error = float(np.mean(errors)) if errors.size else float("nan")
-        out["parameter_error"] = error
+    if errors is not None:
+        for name in HEALTH_SERIES:
+            series = errors.get(name)
+            out[name] = float("nan") if series is None else mean_after_transient(series, transient)
     return out
 
 

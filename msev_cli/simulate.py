@@ -35,7 +35,16 @@ from .failures import (
     output_failure,
 )
 from .frames import CaseTables
-from .metrics import EVALUATION, case_metrics, event_measures, health_metrics
+from .metrics import (
+    EVALUATION,
+    HEALTH_SERIES,
+    case_metrics,
+    event_measures,
+    health_metrics,
+    health_series,
+    theta_in_order,
+)
+from .model_error import MARKOV_SAMPLES
 from .plant import kind_module
 from .plant.scenario import CALM, event_sample, events_table
 
@@ -141,9 +150,11 @@ def run_case(
         case: bitwise the same results, without ``step_seconds`` (NaN) or a progress bar.
     evaluation : dict, optional
         The configuration's ``evaluation`` (J's weights, the transient of the bias and of the
-        parameter error) for the case's metrics (:func:`msev_cli.metrics.case_metrics`, and the
-        loop's health, :func:`msev_cli.metrics.health_metrics`, against :func:`true_theta`);
-        None: :data:`msev_cli.metrics.EVALUATION`.
+        errors against the truth) for the case's metrics (:func:`msev_cli.metrics.case_metrics`,
+        and the loop's health, :func:`msev_cli.metrics.health_metrics`, against
+        :func:`true_theta` and the plant's
+        :meth:`~msev_cli.plant.loop.LoopPlant.true_markov`, whose per-step errors the case logs
+        too); None: :data:`msev_cli.metrics.EVALUATION`.
     """
     K, n = samples, controller.order
     plant.start(K, streams)
@@ -175,27 +186,33 @@ def run_case(
     result.step_seconds = step_seconds
     result.metrics = case_metrics(arr["tracking_error"], arr["du"], arr.get("saturated", None),
                                   du_clips=clips, evaluation=evaluation)  # fmt: skip
+    errors = None
+    if "theta" in arr:
+        errors = health_series(arr["theta"], true_theta(plant, n, K),
+                               plant.true_markov(K, MARKOV_SAMPLES))  # fmt: skip
+        arr.update(errors)
     result.metrics.update(health_metrics(
-        arr.get("closed_loop_radius"), arr.get("b_zero_radius"), arr.get("theta"),
-        true_theta(plant, n), {**EVALUATION, **(evaluation or {})}["transient"],
+        arr.get("closed_loop_radius"), arr.get("b_zero_radius"), errors,
+        {**EVALUATION, **(evaluation or {})}["transient"],
     ))  # fmt: skip
     plant.finish_case(arr, result.metrics)
-    units = {**dict(LOOP_DATASETS), **{d.name: d.units for d in controller.datasets}}
+    units = {**dict(LOOP_DATASETS), **{d.name: d.units for d in controller.datasets},
+             **dict.fromkeys(HEALTH_SERIES, "1")}  # fmt: skip
     result.units = _resolve_units({**units, **plant.units}, plant)
     return result
 
 
-def true_theta(plant, order):
-    """The true plant's [a, b, d] in the model's order, for the parameter error: the ARMAX test
-    plant's (``true_theta``), zero-padded; None for a plant without known parameters (the
-    aircraft kinds) and for one whose polynomials are longer than the model's (no Θ of the model
-    is the plant). With ``model.integral: constant`` the plant's c is left out, as the logged
-    ``theta`` leaves ĉ out."""
-    known = getattr(plant, "true_theta", None)
+def true_theta(plant, order, samples):
+    """The true plant's [a, b, d] in force at each step in the model's order, for the parameter
+    error: the ARMAX test plant's (:meth:`~msev_cli.plant.loop.LoopPlant.true_parameters`,
+    after the scenario's events the new ones), zero-padded, shape (``samples``, 3n); None for a
+    plant without known parameters (the aircraft kinds) and for one whose polynomials are longer
+    than the model's (no Θ of the model is the plant). With ``model.integral: constant`` the
+    plant's c is left out, as the logged ``theta`` leaves ĉ out."""
+    known = getattr(plant, "true_parameters", None)
     if known is None or order < 1:
         return None
-    longest = max(len(getattr(plant, name, ())) for name in ("a", "b", "d"))
-    return known(order)[: 3 * order] if longest <= order else None
+    return theta_in_order(known(samples), order)
 
 
 #: The notes given in this process (a Monte Carlo worker forks with those of its parent).

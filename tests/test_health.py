@@ -1,13 +1,15 @@
 """The health of the adaptive loop (issue 22 §5, docs/model.md): the frozen-time closed loop's
-spectral radius ρ(Φ̂ + Ψ̂M) at every step, the zeros of B̂, and the parameter error, against
-independent references and on the known ARMAX plants."""
+spectral radius ρ(Φ̂ + Ψ̂M) at every step, the zeros of B̂, and the parameter and model errors
+against the truth in force at each step, against independent references and on the known ARMAX
+plants (the model error's measure itself, and on the aircraft: tests/test_model_error.py)."""
 
 import numpy as np
 import pytest
 import scipy.linalg
 
 from msev_cli.innovations import b_zero_radius, closed_loop_radius
-from msev_cli.metrics import health_metrics, parameter_errors
+from msev_cli.metrics import health_metrics, health_series, parameter_errors
+from msev_cli.model_error import armax_markov, model_errors
 from msev_cli.simulate import run, true_theta
 
 #: Every model-based case of the registry, with the PID and the open loop.
@@ -67,12 +69,13 @@ def test_the_metrics_count_the_steps_run():
     radius = np.array([0.5, 1.0, 1.2, np.nan])
     zeros = np.array([1.0, 1.5, 0.2, np.nan])  # a zero on the unit circle is not outside it
     theta = np.array([[2.0, 0.0], [1.0, 0.0], [1.0, 1.0], [np.nan, np.nan]])
-    m = health_metrics(radius, zeros, theta, [1.0, 0.0], transient=1)
+    m = health_metrics(radius, zeros, health_series(theta, [1.0, 0.0]), transient=1)
     assert m["unstable_fraction"] == pytest.approx(2 / 3)
     assert m["nmp_fraction"] == pytest.approx(1 / 3)
     np.testing.assert_allclose(parameter_errors(theta, [1.0, 0.0]), [1.0, 0.0, 1.0, np.nan])
     assert m["parameter_error"] == pytest.approx(0.5)  # steps 1 and 2, after the transient
-    assert np.isnan(health_metrics(theta=theta)["parameter_error"])  # the truth unknown
+    unknown = health_metrics(errors=health_series(theta))  # the truth unknown
+    assert np.isnan(unknown["parameter_error"]) and np.isnan(unknown["model_error"])
     assert set(health_metrics(b_zeros=zeros)) == {"nmp_fraction"}  # the open loop's
 
 
@@ -94,7 +97,9 @@ def test_the_fixed_loop_on_the_true_armax_plant_is_stable_at_every_step(armax):
         radius = case.arrays["closed_loop_radius"]
         assert np.all(radius < 1.0), name
         assert case.metrics["unstable_fraction"] == 0.0 and case.metrics["nmp_fraction"] == 0.0
-        assert case.metrics["parameter_error"] == 0.0  # it holds the true parameters
+        # it holds the true parameters: both errors are 0 at every step
+        assert case.metrics["parameter_error"] == 0.0 and case.metrics["model_error"] == 0.0
+        assert not case.arrays["parameter_error"].any() and not case.arrays["model_error"].any()
     # B = q⁻¹ + 0.5q⁻²: its one zero at −0.5
     np.testing.assert_allclose(armax.case("fixed").arrays["b_zero_radius"], 0.5, rtol=1e-12)
 
@@ -105,6 +110,8 @@ def test_only_the_cases_that_fly_a_gain_log_its_radius(armax):
         assert ("unstable_fraction" in case.metrics) == (case.name in FLOWN), case.name
         assert ("b_zero_radius" in case.arrays) == (case.name != "pid"), case.name
     assert "parameter_error" not in armax.case("pid").metrics
+    assert "model_error" not in armax.case("pid").metrics
+    assert "parameter_error" not in armax.case("pid").arrays
 
 
 def test_the_estimate_converges_to_the_known_plant(armax):
@@ -115,6 +122,37 @@ def test_the_estimate_converges_to_the_known_plant(armax):
         assert case.metrics["parameter_error"] < 0.08, name
         assert errors[-1] < 0.05 and errors[-1] < 0.2 * errors[20], name
         assert np.mean(errors[1000:]) < np.mean(errors[200:600]), name  # still converging
+
+
+def test_after_a_b_jump_the_errors_are_measured_against_the_new_plant(compose):
+    # the jump of B at t = 600 s (sample 1200) with forgetting: the estimate moves to the new
+    # plant, so its errors against the truth in force fall towards 0 while against the plant of
+    # the start they would stay at the jump's size
+    result = run(compose("plant=armax", "model.order=2", "cases=[adaptive,fixed]",
+                         "scenario.events=[{t:600.0,b:[0.6,0.3]}]",
+                         "+controller.case_overrides.adaptive.estimator.forgetting=0.99"))  # fmt: skip
+    old = np.array([-1.5, 0.7, 1.0, 0.5, -0.2, 0.1])
+    new = np.array([-1.5, 0.7, 0.6, 0.3, -0.2, 0.1])
+    case = result.case("adaptive")
+    theta, errors = case.arrays["theta"], case.arrays["parameter_error"]
+    # y(1200) is still the old plant's, y(1201) the first of the new one
+    np.testing.assert_array_equal(errors[:1201], parameter_errors(theta[:1201], old))
+    np.testing.assert_array_equal(errors[1201:], parameter_errors(theta[1201:], new))
+    late, early = slice(1700, 2000), slice(1201, 1251)
+    against_old = parameter_errors(theta, old)
+    settled = np.median(errors[late])
+    assert settled < 0.15 and settled < 0.6 * np.median(errors[early])
+    assert settled < 0.5 * np.median(against_old[late])
+    assert case.metrics["parameter_error"] == pytest.approx(np.mean(errors[200:]), rel=1e-12)
+    # the model error too: B̂/Â against the new B/A
+    model = case.arrays["model_error"]
+    np.testing.assert_array_equal(model[1201:], model_errors(theta[1201:], 2, armax_markov(new, 2)))
+    against_old = model_errors(theta, 2, armax_markov(old, 2))
+    assert np.median(model[late]) < 0.5 * np.median(against_old[late])
+    # the fixed case holds the plant of the start: no error before the jump, the jump's after it
+    fixed = result.case("fixed").arrays["parameter_error"]
+    assert not fixed[:1201].any()
+    np.testing.assert_allclose(fixed[1201:], np.linalg.norm(new - old) / np.linalg.norm(new))
 
 
 def test_mv_on_the_non_minimum_phase_plant_is_unstable_at_every_step(nmp):
@@ -175,7 +213,11 @@ def test_the_python_and_the_compiled_loop_log_the_same_health(compose):
                 # from the first update on (before it, the adaptive cases' B̂ = 0 has no zeros)
                 assert np.isfinite(p.arrays[key][1:]).all(), (p.name, key)
                 np.testing.assert_array_equal(bits(p.arrays[key]), bits(c.arrays[key]))
-        for key in ("unstable_fraction", "nmp_fraction", "parameter_error"):
+        for key in ("parameter_error", "model_error"):
+            assert (key in p.arrays) == (key in c.arrays), (p.name, key)
+            if key in p.arrays:
+                np.testing.assert_array_equal(bits(p.arrays[key]), bits(c.arrays[key]))
+        for key in ("unstable_fraction", "nmp_fraction", "parameter_error", "model_error"):
             assert (key in p.metrics) == (key in c.metrics)
             np.testing.assert_array_equal(p.metrics.get(key), c.metrics.get(key))
 
@@ -184,9 +226,10 @@ def test_the_true_parameters_are_known_only_for_the_armax_plant():
     from msev_cli.plant.armax.loop import ArmaxPlant
 
     plant = ArmaxPlant([-1.5, 0.7], [1.0, 0.5], [-0.2])
-    np.testing.assert_array_equal(true_theta(plant, 3), [-1.5, 0.7, 0, 1, 0.5, 0, -0.2, 0, 0])
-    assert true_theta(plant, 1) is None  # the model cannot hold the plant: no error to measure
-    assert true_theta(object(), 4) is None  # an aircraft
+    np.testing.assert_array_equal(true_theta(plant, 3, 4),
+                                  [[-1.5, 0.7, 0, 1, 0.5, 0, -0.2, 0, 0]] * 4)  # fmt: skip
+    assert true_theta(plant, 1, 4) is None  # the model cannot hold the plant: no error to measure
+    assert true_theta(object(), 4, 4) is None  # an aircraft
 
 
 def test_the_log_keeps_the_health_and_a_light_log_its_metrics(compose, tmp_path, h5):
@@ -201,11 +244,15 @@ def test_the_log_keeps_the_health_and_a_light_log_its_metrics(compose, tmp_path,
         assert f["cases/adaptive/closed_loop_radius"].shape == (300,)
         assert f["cases/adaptive/closed_loop_radius"].attrs["units"] == "1"
         assert f["cases/adaptive/b_zero_radius"].attrs["units"] == "1"
+        for key in ("parameter_error", "model_error"):  # the truth is known: per step
+            assert f[f"cases/adaptive/{key}"].shape == (300,)
+            assert f[f"cases/adaptive/{key}"].attrs["units"] == "1"
         assert "closed_loop_radius" not in f["cases/pid"] and "unstable_fraction" not in f[
             "metrics/pid"]  # fmt: skip
     with h5py.File(light) as f:
         assert "closed_loop_radius" not in f["cases/adaptive"]
-    for name in ("unstable_fraction", "nmp_fraction", "parameter_error"):
+        assert "parameter_error" not in f["cases/adaptive"]  # its metric is kept
+    for name in ("unstable_fraction", "nmp_fraction", "parameter_error", "model_error"):
         value = h5(light, f"metrics/adaptive/{name}")
         assert np.isfinite(value) and value == h5(full, f"metrics/adaptive/{name}"), name
 

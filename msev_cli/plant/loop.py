@@ -121,6 +121,28 @@ class LoopPlant(ABC):
         returns the same as its third value. False by default."""
         return False
 
+    def true_parameters(self, samples):
+        """The true plant's ARMAX parameters in force at each step, for the parameter error
+        (docs/model.md, the health of the adaptive loop).
+
+        Optional: a plant with known coefficients (the ARMAX test plant) returns [a, b, d] of
+        the equation that produced y(k), each polynomial padded to the plant's own order m,
+        shape (``samples``, 3m). None (the default): the plant has no true ARMAX parameters
+        (the aircraft kinds)."""
+        return None
+
+    def true_markov(self, samples, length):
+        """The true plant's first ``length`` Markov parameters h(1) … h(M) from the input
+        deviation to the output deviation at each step, (``samples``, M), for the model error
+        (:mod:`msev_cli.model_error`): by default those of B/A of :meth:`true_parameters`
+        (:func:`~msev_cli.model_error.armax_markov`); None where the truth is not known."""
+        rows = self.true_parameters(samples)
+        if rows is None:
+            return None
+        from ..model_error import armax_markov
+
+        return armax_markov(rows, rows.shape[1] // 3, length)
+
     def finish_case(self, arrays, metrics):  # noqa: B027 - optional, nothing by default
         """Add plant-specific datasets and metrics of one case, in place."""
 

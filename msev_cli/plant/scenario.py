@@ -219,6 +219,32 @@ class Schedule:
         later = [s for s in self.samples if s > k]
         return later[0] if later else -1
 
+    def regimes(self, initial, update):
+        """The true plant in force at each step, for the health measures against the truth.
+
+        The plant at step k is the one whose equation produced the output y(k), the plant flown
+        over sample k − 1: ``initial`` from step 0 on, then after each sample k_e at which
+        events act (y(k_e) is still the old plant's) ``update(plant, events, k_e)`` from step
+        k_e + 1 on.
+
+        Parameters
+        ----------
+        initial : object
+            The plant before any event, in the kind's form (its coefficients, its quantities).
+        update : callable
+            ``update(plant, events, k_e) -> plant``: the plant after the events that act from
+            sample k_e (a list, in the order given), without changing its argument.
+
+        Returns
+        -------
+        list of (int, object)
+            (first step, plant) pairs, the first steps increasing from 0.
+        """
+        out = [(0, initial)]
+        for k in self.samples:
+            out.append((k + 1, update(out[-1][1], self.due(k), k)))
+        return out
+
 
 def events_table(events, columns, T):
     """The events as the log's ``/scenario/events``: a float64 table, one row per event.

@@ -84,6 +84,16 @@ def build(config: Mapping, progress=False) -> ArmaxPlant:
     return truth
 
 
+def stacked(a, b, d, order):
+    """[a, b, d] as one vector of 3·``order`` entries, each polynomial padded with zeros (or
+    truncated) to ``order`` coefficients."""
+    out = np.zeros((3, int(order)))
+    for row, v in zip(out, (a, b, d), strict=True):
+        m = min(len(v), len(row))
+        row[:m] = v[:m]
+    return out.ravel()
+
+
 class ArmaxPlant(LoopPlant):
     """ARMAX plant for the closed loop: y(k) = Hx(k) + e(k) + L, x(k+1) = Φx(k) + Ψu(k) + Γe(k).
 
@@ -133,16 +143,33 @@ class ArmaxPlant(LoopPlant):
         """The units of :attr:`scenario_columns`' columns: all dimensionless."""
         return ("1",) * sum(len(c.split(",")) for _, c in self.scenario_columns)
 
+    @property
+    def own_order(self):
+        """The plant's order m: the length of its longest polynomial."""
+        return max(len(self.a), len(self.b), len(self.d))
+
     def true_theta(self, order):
         """The true parameters [a, b, d] of eq. (10), each padded with zeros (or truncated) to
         ``order`` coefficients; with :attr:`constant`, then c = A(1)·L of the load."""
-        out = np.zeros((3, int(order)))
-        for row, v in zip(out, (self.a, self.b, self.d), strict=True):
-            m = min(len(v), len(row))
-            row[:m] = v[:m]
+        out = stacked(self.a, self.b, self.d, order)
         if not self.constant:
-            return out.ravel()
-        return np.append(out.ravel(), (1.0 + self.a.sum()) * self.load)
+            return out
+        return np.append(out, (1.0 + self.a.sum()) * self.load)
+
+    def true_parameters(self, samples):
+        """The truth in force at each step (:meth:`~msev_cli.plant.scenario.Schedule.regimes`:
+        the plant's coefficients, and after each of the scenario's events the new ones, from
+        the step after the event's sample on), [a, b, d] each padded to :attr:`own_order`:
+        shape (``samples``, 3m). The load's c is not in it, as the logged ``theta`` has no ĉ."""
+        m = self.own_order
+        initial = {"a": self.a, "b": self.b, "d": self.d}
+        regimes = Schedule(self.events, self.T).regimes(
+            initial, lambda coefficients, events, k: truth_events.updated(coefficients, events)
+        )
+        rows = np.empty((int(samples), 3 * m))
+        for first, c in regimes:
+            rows[first:] = stacked(c["a"], c["b"], c["d"], m)
+        return rows
 
     def prior(self, order, adapts):
         """A case that does not adapt holds the model's true parameters; the others start from
@@ -195,9 +222,7 @@ class ArmaxPlant(LoopPlant):
         next case's start, the model's parameters) stay as they are."""
         from ...innovations import observer_form
 
-        for event in self._schedule.due(k):
-            self._coefficients.update({name: np.asarray(event[name], dtype=float)
-                                       for name in truth_events.NAMES if name in event})  # fmt: skip
+        self._coefficients = truth_events.updated(self._coefficients, self._schedule.due(k))
         a, b, d = (self._coefficients[name] for name in truth_events.NAMES)
         phi, psi, gamma, _ = observer_form(a, b, d)
         args = self._args

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..scenario import vector_rule
 
-__all__ = ["columns", "quantities", "restate"]
+__all__ = ["columns", "quantities", "restate", "updated"]
 
 #: The polynomials an event may set.
 NAMES = ("a", "b", "d")
@@ -39,6 +39,16 @@ def columns(truth):
     """The quantities' columns of the log's ``/scenario/events`` (``a1, a2, b1, …``)."""
     return tuple((name, ",".join(f"{name}{i + 1}" for i in range(len(truth[name]))))
                  for name in NAMES if len(truth[name]))  # fmt: skip
+
+
+def updated(coefficients, events):
+    """The coefficients ``{"a": …, "b": …, "d": …}`` after ``events`` (validated, acting in the
+    order given): each polynomial an event names replaced by its new coefficients, the others
+    kept. A new dict; the argument is not changed."""
+    out = dict(coefficients)
+    for event in events:
+        out.update({name: np.asarray(event[name], dtype=float) for name in NAMES if name in event})
+    return out
 
 
 def restate(x, a, b, d, y, u, e, k):
