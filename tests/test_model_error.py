@@ -83,3 +83,100 @@ def test_the_distance_is_relative_and_nan_where_either_is_unknown():
     assert markov_distance(np.zeros(3), h) == pytest.approx(1.0)
     rows = markov_distance(np.array([h, [np.nan, 0, 0], h]), np.array([h, h, np.zeros(3)]))
     np.testing.assert_array_equal(np.isnan(rows), [False, True, True])
+
+
+# --- the aircraft: the truth is its linearisation along the nominal trajectory ---------------
+
+
+@pytest.fixture(scope="module")
+def aircraft_run(compose):
+    from msev_cli.simulate import run
+
+    return run(compose("cases=[adaptive,fixed,open_loop,pid]"))
+
+
+def test_on_the_aerosonde_the_model_error_is_finite_where_the_parameter_error_is_not(aircraft_run):
+    for name in ("adaptive", "fixed", "open_loop"):
+        case = aircraft_run.case(name)
+        errors = case.arrays["model_error"]
+        assert errors.shape == (1200,) and np.isfinite(errors).all(), name
+        assert case.metrics["model_error"] == pytest.approx(np.mean(errors[200:]), rel=1e-12)
+        assert np.isnan(case.metrics["parameter_error"]) and "parameter_error" not in case.arrays
+    pid = aircraft_run.case("pid")
+    assert "model_error" not in pid.arrays and "model_error" not in pid.metrics
+    # the fixed case holds the prior, an eq. (12) fit of the model aircraft at the start: within
+    # a third of the truth (a sign or a unit of the conventions wrong would put it near 2 or far
+    # beyond), and growing as the fuel burns away from the model's mass
+    fixed = aircraft_run.case("fixed").arrays["model_error"]
+    assert 0.2 < fixed.min() and fixed.max() < 0.4 and fixed[-1] > fixed[0]
+
+
+def linearised_truth(plant, k):
+    """SciPy's zero-order hold (cont2discrete) of the true aircraft's Fig. 14 linearisation at
+    the nominal sample k, from the elevator command to Z, and its impulse response (dimpulse)."""
+    from msev_cli import state as st
+
+    A, B = plant.aircraft.linearize(k * plant.T, plant.nominal.x[k], plant.nominal.u[k],
+                                    closed_loop=True)  # fmt: skip
+    system = (A, B[:, [st.DE]], np.eye(st.N_STATES)[[st.Z]], np.zeros((1, 1)))
+    Ad, Bd, Cd, Dd, _ = scipy.signal.cont2discrete(system, plant.T, method="zoh")
+    _, (h,) = scipy.signal.dimpulse((Ad, Bd, Cd, Dd, plant.T), n=MARKOV_SAMPLES + 1)
+    return Ad, h[1:, 0]
+
+
+def test_the_truth_is_the_true_aircraft_linearised_and_held_over_a_sample(compose):
+    from msev_cli.plant.aircraft.loop import build
+
+    config = compose()
+    plant = build(config)
+    markov = plant.true_markov(config["samples"], MARKOV_SAMPLES)
+    assert markov.shape == (1200, MARKOV_SAMPLES)
+    for k in (0, 450, 1199):
+        Ad, h = linearised_truth(plant, k)
+        np.testing.assert_allclose(markov[k], h, rtol=1e-9, atol=1e-12)
+        # Z integrates the vertical speed: Ad has an eigenvalue at 1, and an elevator pulse
+        # leaves the altitude changed: the response settles to a constant of the sign of h(1)
+        # (Z is down: the elevator's trailing edge down pitches the nose down, and Z grows)
+        assert np.isclose(np.abs(np.linalg.eigvals(Ad)).max(), 1.0)
+        assert h[0] > 0 and h[-1] > 10 * h[0] and abs(h[-1] - h[-2]) < 0.05 * h[-1]
+    # the true aircraft, not the model: heavier by the mismatch, burning fuel
+    model = build(compose("mismatch.mass_scale=1.0", "mismatch.mass_rate=0.0"))
+    assert not np.array_equal(model.true_markov(1200, MARKOV_SAMPLES)[-1], markov[-1])
+
+
+def test_the_truth_follows_the_scenarios_events_and_the_servo(compose):
+    from msev_cli.plant.aircraft.loop import build
+    from msev_cli.plant.aircraft.reference import markov_at
+
+    calm, loss = build(compose()), build(compose("scenario=elevator_loss"))
+    before, after = calm.true_markov(1200, MARKOV_SAMPLES), loss.true_markov(1200, MARKOV_SAMPLES)
+    # the elevator keeps 0.8 of its effect from t = 300 s, sample 600: y(601) is the first output
+    # of the damaged aircraft, and the truth of the steps from 601 on has 0.8 of the first response
+    np.testing.assert_array_equal(after[:601], before[:601])
+    np.testing.assert_allclose(after[601:, 0] / before[601:, 0], 0.8, rtol=1e-3)
+    # a servo's lag in series: the real one changes the response by under 1 %, a fast one not
+    k = 300
+    point = (k * calm.T, calm.nominal.x[k], calm.nominal.u[k], calm.aircraft.params, calm.T)
+    for tau, most in ((0.028, 0.01), (1e-5, 1e-5)):
+        servo = markov_at(*point, np.array([1.0, np.inf, tau]), MARKOV_SAMPLES)
+        assert 0 < markov_distance(servo, before[k]) < most, tau
+
+
+def test_the_truth_is_kept_on_disk_under_a_key_of_its_sources(compose, tmp_path):
+    from pathlib import Path
+
+    import msev_cli
+    from msev_cli.cache import module_sources
+    from msev_cli.plant.aircraft import reference
+    from msev_cli.plant.aircraft.loop import build
+
+    top = Path(msev_cli.__file__).parent
+    found = sorted(str(p.relative_to(top)) for p in module_sources(reference.__file__))
+    assert sorted(reference.SOURCES) == found  # the listed sources are those it imports
+    plant = build(compose())
+    plant.cache_dir = tmp_path
+    reference._MEMO.clear()
+    first = plant.true_markov(1200, MARKOV_SAMPLES)
+    assert len(list(tmp_path.glob("truth-markov-*.npz"))) == 1
+    reference._MEMO.clear()
+    np.testing.assert_array_equal(plant.true_markov(1200, MARKOV_SAMPLES), first)

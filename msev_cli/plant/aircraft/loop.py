@@ -212,6 +212,7 @@ def build(config, progress=False):
     plant.groups, plant.attrs = log_groups(ref, plant.input_units, config["prior"])
     plant.attrs["actuator"] = actuator_attrs(plant.actuator)
     plant.events = list((config.get("scenario") or {}).get("events") or [])
+    plant.cache_dir = config.get("cache_dir")
     return plant
 
 
@@ -274,6 +275,8 @@ class AircraftLoopPlant(FlightLoopPlant):
         self.actuator = actuator_vector(aircraft.config)
         #: the scenario's events (validated), applied to the true aircraft of each case
         self.events = []
+        #: where the truth's linearisation is kept (:meth:`true_markov`; None: not kept)
+        self.cache_dir = None
 
     def start(self, samples, streams):
         K = samples
@@ -317,6 +320,16 @@ class AircraftLoopPlant(FlightLoopPlant):
         if code:
             raise self.domain_failure(k, code)
         return u_dev
+
+    def true_markov(self, samples, length):
+        """The truth of the model error: the Markov parameters from the elevator command to Z
+        of the true aircraft in force at each step (the scenario's events applied), linearised
+        at the nominal point and held over T
+        (:func:`~msev_cli.plant.aircraft.reference.load_or_compute`)."""
+        from .reference import load_or_compute
+
+        return load_or_compute(self.aircraft, self.nominal, self.T, samples, self.events,
+                               self.actuator, length, self.cache_dir)  # fmt: skip
 
     def input_limited(self, k):
         """Whether the servo's rate limit acted during sample k (after :meth:`apply`)."""
