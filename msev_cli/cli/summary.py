@@ -93,6 +93,7 @@ HEALTH_COLUMNS = (
     ("unstable", "%", "unstable_fraction", 100.0),
     ("NMP", "%", "nmp_fraction", 100.0),
     ("Θ error", "1", "parameter_error", 1.0),
+    ("h error", "1", "model_error", 1.0),
 )
 
 

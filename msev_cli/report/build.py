@@ -273,7 +273,9 @@ def report(path, out=None, formats=("png",), stream=None, titles=False) -> int:
                    "+ ρ_u·E{Δu²} + ρ_r·E{(Δu(k) − Δu(k−1))²}. unstable_pct, nmp_pct: percent "
                    "of the steps whose frozen-time closed loop ρ(Φ̂ + Ψ̂M) ≥ 1, whose B̂ has a "
                    "zero outside the unit circle; parameter_error: mean ‖Θ̂ − Θ‖/‖Θ‖ after the "
-                   "transient, where the plant is known (ARMAX). step_us: the controller's wall "
+                   "transient, where the plant is known (ARMAX); model_error: mean ‖ĥ − h‖/‖h‖ "
+                   "of the first 20 Markov parameters of B̂/Â and of the truth (ARMAX, or the "
+                   "true aircraft linearised at the nominal point) after the transient. step_us: the controller's wall "
                    "time per step (estimator included), in microseconds."],
         )  # fmt: skip
         paired = paired_table(runs, units=units)

@@ -7,8 +7,8 @@ seeds), or any run or seed sweep with two cases or more:
   the RMS correction and its rate, the saturation, the number and percentage of steps whose Δu was
   limited (clipped at the case's bound, ``controller.du_max`` or its ``case_overrides`` entry), the
   bias and the evaluation cost J (:mod:`msev_cli.metrics`), the loop's health (the steps with
-  the frozen-time closed loop unstable, with B̂ non-minimum-phase, the parameter error); the
-  failures; and the controller's wall time per step (``step_seconds``);
+  the frozen-time closed loop unstable, with B̂ non-minimum-phase, the parameter and model
+  errors); the failures; and the controller's wall time per step (``step_seconds``);
 - :func:`~msev_cli.report.paired.paired_table` (in :mod:`.paired`): every law against the
   adaptive MSEV case, seed by seed;
 - the figures, in :mod:`.comparison_figures`: the Pareto plane of every law's held-out point and
@@ -40,15 +40,16 @@ COLUMNS = {
     "unstable_pct": ("closed loop unstable", "%"),
     "nmp_pct": ("B̂ NMP", "%"),
     "parameter_error": ("parameter error", "1"),
+    "model_error": ("model error", "1"),
     "recovery_time": ("recovery time", "s"),
     "peak_error_after_event": ("peak |e| after the event", "output"),
 }
 
 #: The columns of the loop's health (issue 22 §5) and of the recovery after a scenario's events
 #: (issue 22 §3), left out where no case has a value (a run without events, the aircraft's
-#: parameter error). A recovery time is inf for a seed that never recovered, and so is then the
+#: parameter error, JSBSim's model error). A recovery time is inf for a seed that never recovered, and so is then the
 #: mean over the seeds.
-HEALTH = ("unstable_pct", "nmp_pct", "parameter_error", "recovery_time",
+HEALTH = ("unstable_pct", "nmp_pct", "parameter_error", "model_error", "recovery_time",
           "peak_error_after_event")  # fmt: skip
 
 

@@ -113,6 +113,7 @@ METRICS = {
     "unstable_pct": ("frozen-time closed loop unstable (radius ≥ 1)", "%"),
     "nmp_pct": ("estimated B non-minimum-phase", "%"),
     "parameter_error": ("parameter error ‖Θ̂ − Θ‖/‖Θ‖ after the transient", "1"),
+    "model_error": ("model error ‖ĥ − h‖/‖h‖ (20 Markov parameters) after the transient", "1"),
     "recovery_time": ("recovery time after the last event", "s"),
     "peak_error_after_event": ("peak |tracking error| after the first event", "output"),
 }
@@ -126,7 +127,8 @@ COUNTS = ("du_clips",)
 #: neither pivots nor draws: a sweep over N × n draws three figures per metric, and these would
 #: add 24 to every sweep; its ``jobs`` and ``summary`` tables have them.
 NOT_SWEPT = ("rms_correction_rate", "tracking_bias", "evaluation_cost", "unstable_pct",
-             "nmp_pct", "parameter_error", "recovery_time", "peak_error_after_event")  # fmt: skip
+             "nmp_pct", "parameter_error", "model_error", "recovery_time",
+             "peak_error_after_event")  # fmt: skip
 
 #: The metrics a sweep pivots over N × n and draws (:data:`METRICS` without :data:`COUNTS` and
 #: :data:`NOT_SWEPT`).
@@ -330,7 +332,7 @@ def case_metric_values(log, name) -> dict:
     before it existed, or one without ``/metrics``) is computed from the case's arrays
     (:func:`msev_cli.metrics.case_metrics`, with the weights of the log's ``evaluation`` section,
     else :data:`msev_cli.metrics.EVALUATION`); the saturation and the health of the loop
-    (``unstable_pct``, ``nmp_pct``, ``parameter_error``) then stay unknown. NaN for a metric
+    (``unstable_pct``, ``nmp_pct``, ``parameter_error``, ``model_error``) then stay unknown. NaN for a metric
     the case has not (the time-constant agreement and the loop's health of a model-free case, the
     clips of a log without the attribute). The recovery measures after a scenario's events are
     the case's attributes (none without events)."""
@@ -361,6 +363,7 @@ def case_metric_values(log, name) -> dict:
         "unstable_pct": 100.0 * stored.get("unstable_fraction", float("nan")),
         "nmp_pct": 100.0 * stored.get("nmp_fraction", float("nan")),
         "parameter_error": stored.get("parameter_error", float("nan")),
+        "model_error": stored.get("model_error", float("nan")),
         **_event_measures(log, name),
     }
 

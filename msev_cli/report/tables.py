@@ -64,7 +64,8 @@ def case_table(log):
         ``time_constant_agreement`` (when the log has the time constants or the stored metric),
         the loop's health: ``unstable_pct`` and ``nmp_pct`` (the percent of steps whose
         frozen-time closed loop has radius ≥ 1, whose B̂ is non-minimum-phase) and
-        ``parameter_error`` (where the plant is known);
+        ``parameter_error`` (where the plant's ARMAX parameters are known) and ``model_error``
+        (where a linear truth is: the ARMAX plant's, the aircraft's linearisation);
         ``recovery_time`` and ``peak_error_after_event`` (a run with a scenario's events);
         then the last finite Θ̂ as ``a1..an, b1..bn, d1..dn``, n the config's ``model.order``
         (:func:`~msev_cli.report.log_values.model_order`). A case that logged no ``theta`` (a
@@ -162,6 +163,7 @@ COMPACT = {
     "unstable_pct": ("unst.", "%"),
     "nmp_pct": ("NMP", "%"),
     "parameter_error": ("Θ err", "1"),
+    "model_error": ("h err", "1"),
     "recovery_time": ("recov.", "s"),
     "peak_error_after_event": ("peak", "output"),
 }
@@ -170,7 +172,7 @@ steps run, and both would not fit 100 columns beside the evaluation cost's metri
 
 #: The columns of the loop's health (issue 22 §5): :func:`compact_table` leaves out those that
 #: would not fit.
-HEALTH_COLUMNS = ("unstable_pct", "nmp_pct", "parameter_error")
+HEALTH_COLUMNS = ("unstable_pct", "nmp_pct", "parameter_error", "model_error")
 
 COMPACT_WIDTH = 100
 """Widest line of :func:`compact_table`, in characters."""
@@ -261,7 +263,8 @@ def compact_legend(units=None, width=COMPACT_WIDTH) -> str:
             "bound, limited: steps with Δu clipped at du_max, bias: mean e "
             "after the transient, J: E{e²} + ρ_u·E{Δu²} + ρ_r·E{Δu rate²}, "
             "τ agr.: median |ln(τ_ARMAX/τ_lin)|, unst.: steps with the frozen-time closed loop "
-            "unstable, NMP: steps with B̂ non-minimum-phase, Θ err: ‖Θ̂ − Θ‖/‖Θ‖, recov.: time "
+            "unstable, NMP: steps with B̂ non-minimum-phase, Θ err: ‖Θ̂ − Θ‖/‖Θ‖, h err: ‖ĥ − h‖/‖h‖ "
+            "of the first 20 Markov parameters of B̂/Â and the truth's, recov.: time "
             "after the last event until e stays in its band (inf: never), peak: max |e| after "
             "the first event")  # fmt: skip
     return "\n".join(textwrap.wrap(text, width, initial_indent="   ", subsequent_indent="   "))
@@ -272,7 +275,8 @@ def compact_legend(units=None, width=COMPACT_WIDTH) -> str:
 OVER_RUNS = {key: COMPACT[key] for key in (
     "rms_tracking_error", "rms_correction", "rms_correction_rate", "du_clip_pct", "tracking_bias",
     "evaluation_cost", "max_tracking_error", "saturation_pct", "time_constant_agreement",
-    "unstable_pct", "nmp_pct", "parameter_error", "recovery_time", "peak_error_after_event",
+    "unstable_pct", "nmp_pct", "parameter_error", "model_error", "recovery_time",
+    "peak_error_after_event",
 )}  # fmt: skip
 
 
