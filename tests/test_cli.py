@@ -209,9 +209,11 @@ def test_the_memory_estimate_takes_what_the_plant_kind_keeps_per_sample():
     from msev_cli.memory import sample_floats
 
     # per case: the aircraft's state, inputs and more (the elevator actuator's four arrays among
-    # them); per run: its nominal control and more
-    assert sample_floats("aircraft") == sample_floats("jsbsim") == (29, 20)
-    assert sample_floats("armax") == (4, 0)  # y and the random streams
+    # them); per run: its nominal control and more; the Aerosonde's model error besides (per case
+    # its series, per run its truth's 20 Markov parameters), which JSBSim has not
+    assert sample_floats("jsbsim") == (29, 20)
+    assert sample_floats("aircraft") == (29 + 1, 20 + 20)
+    assert sample_floats("armax") == (4 + 2, 0)  # y, the random streams, the two errors
 
 
 def test_ctrl_c_stops_a_long_run_within_a_second(tmp_path, interruptible, interrupt):

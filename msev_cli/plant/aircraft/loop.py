@@ -20,9 +20,10 @@ import numpy as np
 
 from ... import state as st
 from ...errors import SimulationFailure
+from ...model_error import MARKOV_SAMPLES
 from ...validators import as_float, as_mapping
+from ..flight import SAMPLE_FLOATS as FLIGHT_FLOATS
 from ..flight import (
-    SAMPLE_FLOATS,
     SECTIONS,
     FlightLoopPlant,
     log_groups,
@@ -51,6 +52,11 @@ __all__ = [
     "validate",
     "validate_plant",
 ]
+
+
+#: float64 values per sample (:data:`msev_cli.plant.flight.SAMPLE_FLOATS`), and the model error:
+#: per case its series, per run the truth's M Markov parameters (:meth:`AircraftLoopPlant.true_markov`).
+SAMPLE_FLOATS = (FLIGHT_FLOATS[0] + 1, FLIGHT_FLOATS[1] + MARKOV_SAMPLES)
 
 
 def validate_plant(section, *, T=None, T_key="T"):

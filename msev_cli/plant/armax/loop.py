@@ -27,8 +27,9 @@ __all__ = ["SAMPLE_FLOATS", "SECTIONS", "ArmaxPlant", "build", "default_samples"
 SECTIONS = ("scenario",)
 
 
-#: float64 values per sample: per case the output and the input's three series, nothing per run.
-SAMPLE_FLOATS = (1 + 3, 0)
+#: float64 values per sample: per case the output, the input's three series and the two errors
+#: against the truth (the parameter and the model error), nothing per run.
+SAMPLE_FLOATS = (1 + 3 + 2, 0)
 
 
 def validate_plant(section: Mapping, *, T=None, T_key="T", key="plant") -> dict:
