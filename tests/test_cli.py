@@ -140,12 +140,13 @@ def test_a_run_ends_with_a_table_of_its_cases_and_a_sweep_with_its_jobs(tmp_path
         assert line.split()[:3] == [case, "complete", f"{rms:.4g}"]
         assert line.split()[6] == f"{100 * clips / 50:.4g}"  # limited: % of the 50 steps
     # then the health of the model-based cases' loops (issue 22 §5); the PID has none
-    assert health[0].split() == ["health", "of", "the", "loop", "unstable", "NMP", "Θ", "error"]
-    assert health[1].split() == ["[%]", "[%]", "[-]"]
+    assert health[0].split() == ["health", "of", "the", "loop", "unstable", "NMP", "Θ", "error",
+                                 "h", "error"]  # fmt: skip
+    assert health[1].split() == ["[%]", "[%]", "[-]", "[-]"]
     assert [line.split()[0] for line in health[2:]] == ["adaptive", "fixed"]
     unstable = float(log["metrics/fixed/unstable_fraction"])
-    # the true model; 50 steps leave none after the transient: no parameter error
-    assert health[3].split()[1:] == [f"{100 * unstable:.4g}", "0", "-"]
+    # the true model; 50 steps leave none after the transient: no parameter or model error
+    assert health[3].split()[1:] == [f"{100 * unstable:.4g}", "0", "-", "-"]
     assert max(len(line) for line in lines) <= 100
     sweep = msev("run", "-m", *SMALL, "seed=1,2", "hydra.sweep.dir=sw", cwd=tmp_path)
     assert sweep.returncode == 0, sweep.stderr
