@@ -2,8 +2,8 @@
 truth's sanitized copy, and what it sets while the truth flies (docs/aircraft.md, *Scenario events
 on JSBSim*).
 
-The quantities, their rules and their columns in the log are the Aerosonde's
-(:mod:`msev_cli.plant.aircraft.scenario`; a kind imports no other kind, docs/architecture.md).
+The quantities, their rules and their columns in the log are those of both aircraft kinds
+(:data:`msev_cli.plant.scenario.FLIGHT_QUANTITIES`), as on the Aerosonde.
 Every quantity is set relative to the truth as the run started (after the ``mismatch``); the
 model flight, the nominal control and the prior never see an event. The truth's copy gets the
 edits of the quantities its scenario names only (:func:`edit_copy`), each neutral until an event
