@@ -1,4 +1,7 @@
-# Tuned by: msev tune adaptive fixed lqg lqg_fixed gmv gmv_fixed pid plant=jsbsim plant.aircraft=f16 controller.du_max=0.1 --trials 40 --seeds 0-1 --sampler-seed 0,1 --jobs 1 --preset jsbsim_f16 --force
+# The weights of every controller on JSBSim's F-16 (plant=jsbsim plant.aircraft=f16), tuned by msev tune under the
+# matched-effort protocol (docs/tuning.md, JSBSim's aircraft), for make compare PLANT=jsbsim
+# AIRCRAFT=f16. A shipped preset (msev tune --preset never overwrites it); the command:
+#   msev tune adaptive fixed lqg lqg_fixed gmv gmv_fixed pid plant=jsbsim plant.aircraft=f16 controller.du_max=0.1 --trials 40 --seeds 0-1 --sampler-seed 0,1 --jobs 1 --preset jsbsim_f16 --force
 # Budget per case and sampler seed: 40 trials, training seeds [0, 1], sampler seeds [0, 1]; see docs/tuning.md.
 # Each case's weights: the point of least J of its front (below).
 # Studies (each sampler seed one, in the tuner's --storage): adaptive-jsbsim-f16-6c69a8613e09, adaptive-jsbsim-f16-22c1cde3e9ca, fixed-jsbsim-f16-d22f0e75cfb6, fixed-jsbsim-f16-b8179899edce, lqg-jsbsim-f16-43537ad16036, lqg-jsbsim-f16-e9328e7d6ae2, lqg_fixed-jsbsim-f16-3a35e094bc82, lqg_fixed-jsbsim-f16-a0d4a9964a62, gmv-jsbsim-f16-d4f706dae66e, gmv-jsbsim-f16-c3a72637cf53, gmv_fixed-jsbsim-f16-29cbb9bde524, gmv_fixed-jsbsim-f16-bd9eea0e1763, pid-jsbsim-f16-ec7ce2f42920, pid-jsbsim-f16-c5ce50390b94

@@ -9,6 +9,7 @@ there: ``msev run --cfg job``.
 from __future__ import annotations
 
 import sys
+import textwrap
 from importlib.resources import files
 
 from .compose import CONFIG_MODULE
@@ -122,7 +123,7 @@ def text():
             options, default = _options(group), choices.get(group)
         shown = " ".join(f"{o}*" if o == default else o for o in options)
         lines.append(f"  {group:<15}{meaning}")
-        lines.append(f"  {'':<15}  {shown}")
+        lines += textwrap.wrap(shown, 100, initial_indent=" " * 19, subsequent_indent=" " * 19)
     lines += ["", "keys (KEY=VALUE; the default in brackets):"]
     for key, meaning in KEYS.items():
         default = _default_text(_get(cfg, key))
