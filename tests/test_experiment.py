@@ -102,3 +102,18 @@ def test_the_paper_claims_over_ten_held_out_seeds():
     assert len(found) == 19, text
     for name, ok, _ in found:
         assert ok == (name not in NOT_HOLDING), text
+
+
+def test_the_jsbsim_claim_names_its_aircraft_and_refuses_one_without_a_preset(capsys):
+    # the claim on JSBSim flies each aircraft's matched-effort preset; a name without one stops
+    # before any run, in one line naming the option and the missing file
+    assert claims.aircraft_overrides("f16") == ["plant=jsbsim", "plant.aircraft=f16",
+                                                "controller=jsbsim_f16"]  # fmt: skip
+    with pytest.raises(SystemExit) as stop:
+        claims.main(["--aircraft", "c172x,wright_flyer"])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert "--aircraft wright_flyer" in err and "conf/controller/jsbsim_wright_flyer.yaml" in err
+    with pytest.raises(SystemExit):
+        claims.main(["--seeds", "1"])
+    assert "--seeds 1: must be at least 2" in capsys.readouterr().err
