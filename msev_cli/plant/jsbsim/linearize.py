@@ -181,11 +181,13 @@ class Linearization:
                 A[:, j] = col
         return A, b
 
-    def linearize_start(self):
-        """Start :meth:`jacobian` of the flight now in a forked copy; see
-        :meth:`linearize_finish`."""
+    def linearize_start(self, de=None):
+        """Start :meth:`jacobian` of the flight now in a forked copy (with the elevator command
+        ``de`` there, unless None); see :meth:`linearize_finish`."""
 
         def work():
+            if de is not None:
+                self.set_elevator(de)
             result = self.jacobian()
             return pickle.dumps(None if result is None else tuple(np.asarray(m) for m in result))
 

@@ -13,7 +13,8 @@ CG, the elevator's effectiveness and the thrust, through JSBSim's own properties
 
 The log has the aircraft's groups (``/nominal``, ``/linearization/time_constant``,
 ``/prior/theta``, ``/disturbance/gust``), so the report's figures 3–17 are drawn as for the
-Aerosonde; the input is the elevator command ``fcs/elevator-cmd-norm`` (units "1").
+Aerosonde; the input is the elevator command ``fcs/elevator-cmd-norm`` (units "1"). The model
+error's truth is each case's truth, linearised as it flies (:meth:`JSBSimLoopPlant.true_markov`).
 
 Validation (:func:`validate`) loads neither jsbsim, numba nor SciPy; :func:`build` does the work.
 """
@@ -167,6 +168,7 @@ def build(config, progress=False):
         own_mismatch=truth is None, turbulence_factory=turbulence,
     )  # fmt: skip
     plant.events = list(config["scenario"]["events"])
+    plant.stride = int(config["plant"]["linearization"]["stride"])
     plant.groups, attrs = log_groups(ref, plant.input_units, config["prior"])
     trim = {f"trim_{k}": float(v) for k, v in ref["trim"].items() if not isinstance(v, dict)}
     plant.attrs = {
@@ -217,6 +219,9 @@ class JSBSimLoopPlant(FlightLoopPlant):
         self.bounds = tuple(section["elevator_bounds"])
         #: the scenario's events (validated), applied to the truth of each case
         self.events = []
+        #: the samples between two linearisations of the truth (:meth:`true_markov`; None: none)
+        self.stride = None
+        self._linearizations = None
 
     def _truth(self):
         """A fresh truth: trimmed by JSBSim at its own mass (the point mass on), altitude0 +
@@ -247,17 +252,31 @@ class JSBSimLoopPlant(FlightLoopPlant):
         self._mass[0] = self.flight.mass
         self._schedule = Schedule(self.events, self.T)
         self._truth_events = truth_events.TruthEvents(self.flight)
+        self._discard_linearizations()
+        if self.stride is not None:
+            from .reference import TruthLinearizations, linearization_points
+
+            points = linearization_points(K, self.stride, self.events, self.T)
+            self._linearizations = TruthLinearizations(points)
+
+    def _discard_linearizations(self):
+        """Collect and forget the last case's linearisations of the truth, if any."""
+        if self._linearizations is not None:
+            self._linearizations.discard()
+            self._linearizations = None
 
     def apply(self, k, du):
         flight = self.flight
-        due = self._schedule.due(k)
-        if due:
-            self._truth_events.act(due)
         lo, hi = self.bounds
         de_nom = float(self.nominal.u[k, st.DE])
         de = de_nom + du
         self._saturated[k] = de <= lo or de >= hi
         de = min(max(de, lo), hi)
+        if self._linearizations is not None:
+            self._linearizations.start(k, flight, de)
+        due = self._schedule.due(k)
+        if due:
+            self._truth_events.act(due)
         if self._turb is not None:
             self._gust[k] = self._turb.step(flight.airspeed(), float(-self._x[k, st.Z]))
             flight.set_gust(self._gust[k])
@@ -273,6 +292,21 @@ class JSBSimLoopPlant(FlightLoopPlant):
         self._x[k + 1] = flight.state()
         self._mass[k + 1] = flight.mass
         return de - de_nom
+
+    def true_markov(self, samples, length):
+        """The truth of the model error: the Markov parameters from the elevator command to Z of
+        the case's truth, linearised in the loop every :attr:`stride` samples and after each
+        event, each held until the next (:mod:`~msev_cli.plant.jsbsim.reference`); None
+        without a stride."""
+        if self._linearizations is None:
+            return None
+        return self._linearizations.markov(samples, self.T, length)
+
+    def finish_run(self, cases):
+        """The flight's run-level datasets (:meth:`FlightLoopPlant.finish_run`), once the last
+        case's linearisations are collected."""
+        self._discard_linearizations()
+        super().finish_run(cases)
 
     def domain_failure(self, k, code):
         """The :class:`~msev_cli.errors.SimulationFailure` of sample k, during which the true
