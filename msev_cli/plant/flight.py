@@ -14,6 +14,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from .. import state as st
+from ..model_error import discrete_markov
 from ..validators import as_float, as_int, as_mapping
 from .loop import LoopPlant
 
@@ -22,10 +23,12 @@ __all__ = [
     "SAMPLE_FLOATS",
     "SECTIONS",
     "default_samples",
+    "discretize",
     "log_groups",
     "prepare_stages",
     "validate_prior",
     "validate_stages",
+    "zoh_markov",
 ]
 
 #: Sections an aircraft kind reads besides ``plant`` and ``truth``.
@@ -214,3 +217,46 @@ class FlightLoopPlant(LoopPlant):
             for note in self._notes:
                 logging.getLogger("msev").warning("msev: note: %s", note)
             self.attrs["disturbance"] = {**self.attrs.get("disturbance", {}), "notes": self._notes}
+
+
+def discretize(A, B, T):
+    """Exact zero-order-hold discretisation: ``Ad = e^{A T}``, ``Bd = int_0^T e^{A s} ds B``.
+
+    Computed as one matrix exponential of ``[[A, B], [0, 0]] T`` (Van Loan, IEEE TAC 23, 1978).
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+    B : array_like, shape (n, m)
+    T : float
+        Sampling period [s], > 0.
+
+    Returns
+    -------
+    Ad : ndarray, shape (n, n)
+    Bd : ndarray, shape (n, m)
+    """
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    if B.ndim == 1:
+        B = B[:, None]
+    n, m = B.shape
+    if not T > 0:
+        from ..errors import ConfigError
+
+        raise ConfigError("T", T, "sampling period must be > 0 s")
+    big = np.zeros((n + m, n + m))
+    big[:n, :n] = A
+    big[:n, n:] = B
+    import scipy.linalg
+
+    e = scipy.linalg.expm(big * T)
+    return e[:n, :n], e[:n, n:]
+
+
+def zoh_markov(A, b, c, T, length):
+    """The first ``length`` Markov parameters h(j) = c·Ad^(j−1)·bd of the continuous linear
+    system (``A``, ``b``, ``c``) held over T (:func:`discretize`): an aircraft's truth of the
+    model error (:func:`msev_cli.model_error.discrete_markov`), both kinds'."""
+    Ad, Bd = discretize(A, b, T)
+    return discrete_markov(Ad, Bd[:, 0], c, length)

@@ -16,9 +16,9 @@ both are explicit functions of the state, so their Jacobians are exact too.
 """
 
 import numpy as np
-import scipy.linalg
 
 from ...state import DA, DE, DR, N_INPUTS, N_STATES, PHI, P, R, U, V, W, Y
+from ..flight import discretize  # the zero-order hold both aircraft kinds share
 from .integrate import airframe_derivatives, applied_inputs, ground_track_rate, lateral_loop
 from .jit import plant_kernel
 from .params import (
@@ -173,39 +173,6 @@ def closed_loop_jacobians(t, x, u_cmd, params, wind=None):
             dthr[[U, V, W]] = -params[K_AIRSPEED] * np.array([ur, vr, wr]) / va
             A_cl = A_cl + np.outer(b_t, dthr)
     return A_cl, B_cl
-
-
-def discretize(A, B, T):
-    """Exact zero-order-hold discretisation: ``Ad = e^{A T}``, ``Bd = int_0^T e^{A s} ds B``.
-
-    Computed as one matrix exponential of ``[[A, B], [0, 0]] T`` (Van Loan, IEEE TAC 23, 1978).
-
-    Parameters
-    ----------
-    A : array_like, shape (n, n)
-    B : array_like, shape (n, m)
-    T : float
-        Sampling period [s], > 0.
-
-    Returns
-    -------
-    Ad : ndarray, shape (n, n)
-    Bd : ndarray, shape (n, m)
-    """
-    A = np.asarray(A, dtype=float)
-    B = np.asarray(B, dtype=float)
-    if B.ndim == 1:
-        B = B[:, None]
-    n, m = B.shape
-    if not T > 0:
-        from ...errors import ConfigError
-
-        raise ConfigError("T", T, "sampling period must be > 0 s")
-    big = np.zeros((n + m, n + m))
-    big[:n, :n] = A
-    big[:n, n:] = B
-    e = scipy.linalg.expm(big * T)
-    return e[:n, :n], e[:n, n:]
 
 
 # numba's disk cache does not notice edits of the files these kernels inline (msev_cli.cache).

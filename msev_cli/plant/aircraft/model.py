@@ -433,5 +433,5 @@ class Aircraft:
 
     @staticmethod
     def discretize(A, B, T):
-        """Exact zero-order-hold discretisation (see :func:`msev_cli.plant.aircraft.linearize.discretize`)."""
+        """Exact zero-order-hold discretisation (see :func:`msev_cli.plant.flight.discretize`)."""
         return discretize(A, B, T)

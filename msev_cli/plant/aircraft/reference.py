@@ -16,7 +16,7 @@ trajectory. At each step k:
 - **from the elevator command to Z**: the input column δE and the output row e_Z. These are the
   ARMAX model's own quantities: y(k) = Z(k) − Z_ref(k) (NED, Z down, in m) and u(k) = δE(k) −
   δE_nom(k) (rad), deviations from the same nominal point with the same signs;
-- **discretised with a zero-order hold** at T (:func:`~msev_cli.plant.aircraft.linearize.discretize`,
+- **discretised with a zero-order hold** at T (:func:`~msev_cli.plant.flight.discretize`,
   Van Loan's exact exponential; the input is held over each sample, as the loop holds it), and
   its first M Markov parameters h(j) = c·Ad^(j−1)·bd taken. Z integrates the vertical speed, so
   Ad has an eigenvalue 1 that the response from δE to Z sees: h(j) tends to a constant, the
@@ -39,10 +39,10 @@ from pathlib import Path
 import numpy as np
 
 from ... import state as st
-from ...model_error import discrete_markov
+from ..flight import zoh_markov
 from ..scenario import Schedule
 from . import scenario as truth_events
-from .linearize import closed_loop_jacobians, discretize
+from .linearize import closed_loop_jacobians
 
 __all__ = ["FORMAT", "SOURCES", "load_or_compute", "markov_at", "parameter_regimes", "truth_markov"]
 
@@ -100,8 +100,7 @@ def markov_at(t, x, u, params, T, actuator, length):
         tau = float(actuator[2])
         A = np.block([[A, b[:, None]], [np.zeros((1, st.N_STATES)), -np.ones((1, 1)) / tau]])
         b, c = np.r_[np.zeros(st.N_STATES), 1.0 / tau], np.r_[c, 0.0]
-    Ad, Bd = discretize(A, b, T)
-    return discrete_markov(Ad, Bd[:, 0], c, length)
+    return zoh_markov(A, b, c, T, length)
 
 
 def truth_markov(aircraft, nominal, T, samples, events, actuator, length):
@@ -125,11 +124,11 @@ def truth_markov(aircraft, nominal, T, samples, events, actuator, length):
 #: tests/test_model_error.py checks this against; listed, since finding them parses every file,
 #: 20-40 ms, and a run's cache key needs them).
 SOURCES = (
-    "errors.py", "model_error.py", "plant/aircraft/aerosonde.py",
+    "errors.py", "failures.py", "model_error.py", "plant/aircraft/aerosonde.py",
     "plant/aircraft/dop853_tableau.py", "plant/aircraft/integrate.py", "plant/aircraft/jit.py",
     "plant/aircraft/linearize.py", "plant/aircraft/params.py", "plant/aircraft/reference.py",
-    "plant/aircraft/rigid_body.py", "plant/aircraft/scenario.py", "plant/scenario.py",
-    "state.py", "validators.py",
+    "plant/aircraft/rigid_body.py", "plant/aircraft/scenario.py", "plant/flight.py",
+    "plant/loop.py", "plant/scenario.py", "state.py", "validators.py",
 )  # fmt: skip
 
 

@@ -3,8 +3,8 @@
 
 As for msev's own aircraft (:mod:`msev_cli.plant.aircraft.reference`), the truth at step k is
 the true aircraft in force there, linearised, from the elevator command to Z, held over T with
-a zero-order hold (:func:`~msev_cli.plant.aircraft.linearize.discretize`), its first M Markov
-parameters (:func:`~msev_cli.model_error.discrete_markov`). On JSBSim:
+a zero-order hold, its first M Markov parameters (:func:`~msev_cli.plant.flight.zoh_markov`,
+which both kinds share). On JSBSim:
 
 - **linearised in the loop**, at the case's own truth as it flies (its state x(k), the command
   δE(k) of the sample, its fuel and the scenario's events so far), by the central differences
@@ -32,6 +32,7 @@ from collections import deque
 import numpy as np
 
 from ... import state as st
+from ..flight import zoh_markov
 from ..scenario import Schedule
 
 __all__ = ["JOBS", "TruthLinearizations", "linearization_points", "markov_of"]
@@ -49,14 +50,10 @@ def markov_of(linearization, T, length):
     ndarray, shape (length,)
         In m per unit of ``fcs/elevator-cmd-norm``.
     """
-    from ...model_error import discrete_markov
-    from ..aircraft.linearize import discretize
-
     if linearization is None:
         return np.full(int(length), np.nan)
     A, b = linearization
-    Ad, Bd = discretize(A, b, T)
-    return discrete_markov(Ad, Bd[:, 0], np.eye(st.N_STATES)[st.Z], length)
+    return zoh_markov(A, b, np.eye(st.N_STATES)[st.Z], T, length)
 
 
 def linearization_points(samples, stride, events, T):
