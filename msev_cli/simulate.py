@@ -157,6 +157,7 @@ def run_case(
         too); None: :data:`msev_cli.metrics.EVALUATION`.
     """
     K, n = samples, controller.order
+    plant.model_kept = n > 0  # a model-free law keeps no model to measure against the truth
     plant.start(K, streams)
     e_m = np.sqrt(noise_var) * streams("measurement").standard_normal(K)
     excitation = excitation_std * streams("excitation").standard_normal(K)

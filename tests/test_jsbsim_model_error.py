@@ -89,3 +89,25 @@ def test_an_elevator_effectiveness_event_scales_the_truths_response(compose, cac
     assert ratio[0] == pytest.approx(0.5, rel=0.05)  # h(1): b halved (measured 0.49)
     # the later ones a little less (measured 0.40 at j = 20): A is not quite the calm one's
     assert np.all((ratio > 0.35) & (ratio < 0.55))
+
+
+def test_a_model_free_case_starts_no_linearisation_of_the_truth(compose, cache, monkeypatch):
+    # the truth is linearised only for a case whose model is measured against it: the PID's
+    # flight forks no copy, the fixed case's one per point (samples 0 and 60)
+    from msev_cli.plant.jsbsim.fdm import Flight
+    from msev_cli.simulate import run
+
+    started = []
+    original = Flight.linearize_start
+
+    def counted(self, de=None):
+        if de is not None:  # the truth's (the model's for Fig. 14, when not cached, give none)
+            started.append(de)
+        return original(self, de)
+
+    monkeypatch.setattr(Flight, "linearize_start", counted)
+    cfg = compose(*COMMON[:-1], "cases=[pid,fixed]", f"cache_dir={cache}")
+    pid, fixed = run(cfg).case_results
+    assert pid.status == fixed.status == "complete"
+    assert "model_error" not in pid.arrays and np.isfinite(fixed.arrays["model_error"]).all()
+    assert len(started) == 2

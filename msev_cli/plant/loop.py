@@ -121,6 +121,12 @@ class LoopPlant(ABC):
         returns the same as its third value. False by default."""
         return False
 
+    #: Whether the case flown next keeps a model (``simulate.run_case`` sets it before
+    #: :meth:`start`; False for a model-free law): only then are its errors against the truth
+    #: measured (:meth:`true_parameters`, :meth:`true_markov`), so a plant that works for the
+    #: truth while it flies (JSBSim's linearisations in the loop) may skip that work.
+    model_kept = True
+
     def true_parameters(self, samples):
         """The true plant's ARMAX parameters in force at each step, for the parameter error
         (docs/model.md, the health of the adaptive loop).

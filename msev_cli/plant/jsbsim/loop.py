@@ -253,7 +253,7 @@ class JSBSimLoopPlant(FlightLoopPlant):
         self._schedule = Schedule(self.events, self.T)
         self._truth_events = truth_events.TruthEvents(self.flight)
         self._discard_linearizations()
-        if self.stride is not None:
+        if self.stride is not None and self.model_kept:
             from .reference import TruthLinearizations, linearization_points
 
             points = linearization_points(K, self.stride, self.events, self.T)

@@ -103,6 +103,6 @@ class TruthLinearizations:
         return out
 
     def discard(self):
-        """Wait for the copies still running and forget them (a case that keeps no model)."""
+        """Wait for the copies still running and forget them (the case is over)."""
         self._collect(0)
         self._found.clear()
