@@ -172,6 +172,20 @@ def _set_attrs(obj, values):
             attr.close()
 
 
+def temporary_path(path):
+    """The file that :func:`write_log` writes in this process before it renames it to ``path``
+    (in the same directory, hidden: ``.log.h5.<pid>.tmp``)."""
+    path = Path(path)
+    return path.with_name(f".{path.name}.{os.getpid()}.tmp")
+
+
+def stale_temporaries(path):
+    """The files :func:`temporary_path` of ``path`` of any process: what a writer killed while it
+    wrote leaves behind."""
+    path = Path(path)
+    return sorted(path.parent.glob(f".{path.name}.*.tmp"))
+
+
 def write_log(path, *, config_yaml, status, datasets, attrs=None, group_attrs=None, error=None,
               provenance=True):  # fmt: skip
     """Write a run log atomically: to a temporary file beside ``path``, then rename.
@@ -204,7 +218,7 @@ def write_log(path, *, config_yaml, status, datasets, attrs=None, group_attrs=No
                                          **group_attrs.get(PROVENANCE_GROUP, {})}  # fmt: skip
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp = temporary_path(path)
     try:
         with h5py.File(tmp, "w") as f:
             root = {"schema": SCHEMA, "schema_version": SCHEMA_VERSION, "status": status,

@@ -336,7 +336,7 @@ def _on_ray(config, seeds, out_dir, overrides, jobs, bar):
     from .parallel import BLAS_THREAD_VARS
 
     ray = _import_ray()
-    started = not ray.is_initialized()
+    started, stopped = not ray.is_initialized(), []
     where = "this process's Ray session"
     if started:
         args = ray_init_args(config["montecarlo"], jobs)
@@ -383,8 +383,16 @@ def _on_ray(config, seeds, out_dir, overrides, jobs, bar):
                 ray.cancel(ref)
             if pending:
                 ray.wait(list(pending), num_returns=len(pending), timeout=2.0)
+            stopped = [seed for chunk in pending.values() for seed in chunk]
             raise
     finally:
         if started:
             ray.shutdown()
+            # leaving Ray kills this job's workers: one that had not yet reacted to its cancel
+            # (a loaded machine) leaves the log it was writing as a temporary file
+            from .log import LOG_NAME, stale_temporaries
+
+            for seed in stopped:
+                for tmp in stale_temporaries(seed_dir(out_dir, seed) / LOG_NAME):
+                    tmp.unlink(missing_ok=True)
     return results

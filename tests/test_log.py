@@ -180,3 +180,18 @@ def test_read_logs_keeps_the_order_and_the_errors_on_every_core(tmp_path):
     # headers without the configuration: what a sweep's summary reads
     bare = runlog.read_logs(paths[:3], data=False, config=False)
     assert [log.config for log in bare] == [{}, {}, {}] and bare[0].complete
+
+
+def test_the_temporary_of_a_log_is_found_as_stale_and_nothing_else_is(tmp_path):
+    # what a writer killed mid-write leaves (montecarlo removes it after a cancelled Ray run)
+    from msev_cli.log import stale_temporaries, temporary_path
+
+    path = tmp_path / "seed=3" / "log.h5"
+    path.parent.mkdir()
+    tmp = temporary_path(path)
+    tmp.write_bytes(b"")
+    other = path.parent / ".log.h5.12345.tmp"  # another process's
+    other.write_bytes(b"")
+    (path.parent / "log.h5").write_bytes(b"")
+    (path.parent / ".other.h5.1.tmp").write_bytes(b"")
+    assert stale_temporaries(path) == sorted([tmp, other])
